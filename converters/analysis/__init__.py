@@ -1,0 +1,7 @@
+"""Analysis: flattening, causality, state equations, state space, transfer functions."""
+
+from __future__ import annotations
+
+from converters.analysis.api import Analysis, analyze, analyze_full, breakpoints, flatten
+
+__all__ = ["Analysis", "analyze", "analyze_full", "breakpoints", "flatten"]

@@ -1,0 +1,220 @@
+"""The analysis pipeline: IR in, :class:`EquationModel` out."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import sympy
+
+from converters import ir
+from converters.analysis.causality import Causality, assign_causality
+from converters.analysis.equations import Derivation, derive, input_rate_symbols
+from converters.analysis.flatten import FlatGraph, input_symbol
+from converters.analysis.flatten import flatten as _flatten
+from converters.analysis.model import (
+    TIME,
+    AlgebraicInfo,
+    EquationModel,
+    ExperimentInfo,
+    InputInfo,
+    OutputInfo,
+    ParamInfo,
+    StateInfo,
+    TimeEvent,
+)
+from converters.errors import AnalysisError, BgError, Problem
+
+
+@dataclass
+class Analysis:
+    """Everything the analysis found: the flat graph, its causality and the equations."""
+
+    flat: FlatGraph
+    causality: Causality
+    derivation: Derivation
+    model: EquationModel
+
+
+def flatten(graph: ir.BondGraph) -> FlatGraph:
+    """Flatten sub-model instances of ``graph`` (see :mod:`converters.analysis.flatten`)."""
+    return _flatten(graph)
+
+
+def analyze(graph: ir.BondGraph) -> EquationModel:
+    """Return the state equations of ``graph``.
+
+    Raises
+    ------
+    BgError
+        For malformed expressions; :class:`AnalysisError` for causal conflicts
+        and laws that cannot be put in the form the causality needs.
+    """
+    return analyze_full(graph).model
+
+
+def analyze_full(graph: ir.BondGraph) -> Analysis:
+    """Run the whole pipeline and keep its intermediate results."""
+    flat = _flatten(graph)
+    caus = assign_causality(flat)
+    deriv = derive(flat, caus)
+    return Analysis(flat, caus, deriv, _package(flat, caus, deriv))
+
+
+def _param_values(flat: FlatGraph) -> list[ParamInfo]:
+    order = _toposort_params(flat)
+    values: dict[sympy.Symbol, float] = {}
+    out = []
+    for par in order:
+        try:
+            num = complex(sympy.N(par.expr.xreplace(values), 17))
+        except (TypeError, ValueError):
+            raise BgError(Problem(f"parameter {par.name!r} has no numeric value",
+                                  par.source.loc)) from None
+        if abs(num.imag) > 1e-12 * max(1.0, abs(num.real)) or not math.isfinite(num.real):
+            raise BgError(Problem(f"parameter {par.name!r} evaluates to {num}, not a finite "
+                                  f"real number", par.source.loc))
+        values[par.symbol] = sympy.Float(num.real, 17)
+        out.append(ParamInfo(par.name, par.symbol, float(num.real), par.expr,
+                             par.source.unit, par.source.description))
+    return out
+
+
+def _toposort_params(flat: FlatGraph):
+    by_symbol = {p.symbol: p for p in flat.params}
+    done: set = set()
+    active: set = set()
+    order = []
+
+    def visit(par, chain):
+        if par.symbol in done:
+            return
+        if par.symbol in active:
+            names = " -> ".join([p.name for p in chain] + [par.name])
+            raise BgError(Problem(f"parameters depend on each other in a cycle: {names}",
+                                  par.source.loc))
+        active.add(par.symbol)
+        for sym in sorted(par.expr.free_symbols, key=str):
+            dep = by_symbol.get(sym)
+            if dep is not None:
+                visit(dep, chain + [par])
+        active.discard(par.symbol)
+        done.add(par.symbol)
+        order.append(par)
+
+    for par in flat.params:
+        visit(par, [])
+    return order
+
+
+def _package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationModel:
+    params = _param_values(flat)
+    inputs = []
+    input_values = {}
+    for el in flat.elements.values():
+        if el.kind in ("Se", "Sf"):
+            sym = input_symbol(el.id)
+            value = el.attrs.get("value", sympy.Integer(0))
+            inputs.append(InputInfo(el.id, sym, el.kind, value, el.description))
+            input_values[sym] = value
+    # du/dt placeholders (derivative causality next to a source) become the
+    # derivative of the source's time course.
+    rate_subs = {placeholder: sympy.diff(input_values[u], TIME)
+                 for u, placeholder in input_rate_symbols().items() if u in input_values}
+    def fix(e):
+        return e.xreplace(rate_subs) if rate_subs else e
+    states = tuple(
+        StateInfo(name, sym, kind, init, element, bond,
+                  flat.elements[element].description if element else
+                  flat.integrators[name][2].description)
+        for name, sym, kind, init, element, bond in deriv.states
+    )
+    outputs = []
+    for out, value in deriv.outputs:
+        outputs.append(OutputInfo(out.name, fix(value), out.unit, out.description))
+    if not outputs:
+        outputs = [OutputInfo(s.name, s.symbol, None, s.description) for s in states]
+    algebraics = tuple(
+        AlgebraicInfo(str(sym), sym, fix(res), sympy.Integer(0), origin, els)
+        for sym, res, origin, els in deriv.algebraics
+    )
+    exp = flat.experiment or ir.Experiment()
+    experiment = ExperimentInfo(
+        start=float(exp.start) if exp.start is not None else 0.0,
+        stop=float(exp.stop) if exp.stop is not None else 1.0,
+        points=int(exp.points) if exp.points is not None else 501,
+        rtol=float(exp.rtol) if exp.rtol is not None else 1e-6,
+        atol=float(exp.atol) if exp.atol is not None else 1e-9,
+    )
+    events = []
+    seen = set()
+    for ev in flat.events:
+        key = (ev.kind, ev.time, ev.period, ev.width)
+        if key not in seen:
+            seen.add(key)
+            events.append(ev)
+    if caus.derivative and not deriv.algebraics:
+        deriv.warnings.append("derivative causality on " + ", ".join(caus.derivative)
+                              + ": dependent states eliminated")
+    return EquationModel(
+        name=flat.name,
+        description=flat.description,
+        parameters=tuple(params),
+        states=states,
+        inputs=tuple(inputs),
+        derivatives=tuple(fix(r) for r in deriv.rates),
+        outputs=tuple(outputs),
+        algebraics=algebraics,
+        events=tuple(events),
+        experiment=experiment,
+        derivative_causality=tuple(caus.derivative),
+        algebraic_loops=tuple(deriv.loops),
+        warnings=tuple(deriv.warnings),
+        source=flat.source,
+    )
+
+
+def breakpoints(model: EquationModel, values: dict[str, float] | None = None,
+                start: float | None = None, stop: float | None = None) -> list[float]:
+    """Return the sorted instants in (start, stop) where an input or law jumps.
+
+    ``values`` overrides parameter values by name; dependent parameters are
+    recomputed from them.
+    """
+    start = model.experiment.start if start is None else start
+    stop = model.experiment.stop if stop is None else stop
+    subs = parameter_substitution(model, values)
+    times: set[float] = set()
+    for ev in model.events:
+        t0 = float(ev.time.xreplace(subs))
+        if ev.kind == "at":
+            times.add(t0)
+            continue
+        period = float(ev.period.xreplace(subs))
+        width = float(ev.width.xreplace(subs))
+        if period <= 0:
+            raise AnalysisError(Problem(f"pulse period {period} must be positive"))
+        k = max(0, math.floor((start - t0) / period) - 1)
+        while t0 + k * period < stop:
+            times.add(t0 + k * period)
+            times.add(t0 + k * period + width)
+            k += 1
+    return sorted(t for t in times if start < t < stop)
+
+
+def parameter_substitution(model: EquationModel,
+                           values: dict[str, float] | None = None) -> dict[sympy.Symbol, float]:
+    """Return symbol -> number for every parameter, applying ``values`` overrides."""
+    values = values or {}
+    subs: dict[sympy.Symbol, sympy.Float] = {}
+    for par in model.parameters:
+        if par.name in values:
+            subs[par.symbol] = sympy.Float(values[par.name], 17)
+        elif par.is_literal:
+            subs[par.symbol] = sympy.Float(par.value, 17)
+        else:
+            subs[par.symbol] = sympy.Float(complex(sympy.N(par.expr.xreplace(subs), 17)).real, 17)
+    return subs
+
+
+_ = TimeEvent

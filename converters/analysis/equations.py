@@ -1,0 +1,561 @@
+"""Derive state equations in Cauchy form from a causally augmented graph.
+
+Every bond variable is defined by exactly one element: the effort by the
+element that imposes it, the flow by the element at the stroke end.  The
+definitions are evaluated depth-first with memoisation, so each bond costs
+a constant amount of work.  A definition that comes back to a variable
+still being evaluated is an algebraic loop: the variable is torn (kept as
+an unknown) and solved afterwards, symbolically when the loop is linear.
+Derivative-causal storage elements get an unknown rate that is eliminated
+by differentiating their constraint along the trajectories.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+from dataclasses import dataclass, field
+
+import sympy
+
+from converters.analysis.causality import Causality
+from converters.analysis.flatten import (
+    FlatBond,
+    FlatElement,
+    FlatGraph,
+    bond_symbol,
+    input_symbol,
+    local_symbol,
+    signal_symbol,
+)
+from converters.analysis.model import TIME
+from converters.analysis.symbolic import LocalSymbol
+from converters.errors import AnalysisError, Problem
+
+
+class AlgSymbol(sympy.Symbol):
+    """An algebraic unknown: a torn loop variable or a dependent storage rate."""
+
+
+@dataclass
+class Derivation:
+    """Raw equations before they are packaged as an EquationModel."""
+
+    states: list[tuple[str, sympy.Symbol, str, sympy.Expr, str | None, str | None]]
+    rates: list[sympy.Expr]
+    outputs: list[tuple[object, sympy.Expr]]
+    algebraics: list[tuple[AlgSymbol, sympy.Expr, str, tuple[str, ...]]]
+    dependent_states: dict[sympy.Symbol, sympy.Expr] = field(default_factory=dict)
+    loops: list[tuple[str, ...]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    bond_values: dict[tuple[str, str], sympy.Expr] = field(default_factory=dict)
+
+
+def _sgn_one_port(el: FlatElement, b: FlatBond) -> int:
+    """+1 when bond ``b`` points the way ``el``'s law is oriented."""
+    if el.kind in ("Se", "Sf", "MSe", "MSf"):
+        return 1 if b.from_element == el.id else -1
+    return 1 if b.to_element == el.id else -1
+
+
+def _port_of(el: FlatElement, b: FlatBond) -> str | None:
+    return b.from_port if b.from_element == el.id else b.to_port
+
+
+class _Deriver:
+    def __init__(self, flat: FlatGraph, caus: Causality):
+        self.flat = flat
+        self.caus = caus
+        self.bonds_of: dict[str, list[FlatBond]] = {e: [] for e in flat.elements}
+        for b in flat.bonds.values():
+            self.bonds_of[b.from_element].append(b)
+            self.bonds_of[b.to_element].append(b)
+        self.memo: dict[tuple[str, str], sympy.Expr] = {}
+        self.stack: list[tuple[str, str]] = []
+        self.on_stack: dict[tuple[str, str], int] = {}
+        self.torn: dict[tuple[str, str], AlgSymbol] = {}
+        self.tear_eqs: list[tuple[AlgSymbol, sympy.Expr, tuple[str, ...]]] = []
+        self.loop_elements: dict[tuple[str, str], tuple[str, ...]] = {}
+        self.derivative = set(caus.derivative)
+        self.rate_symbols: dict[str, AlgSymbol] = {}
+        self.dependent: dict[str, sympy.Expr] = {}  # element -> dependent state expr
+        self.var_of_symbol: dict[sympy.Symbol, tuple[str, str]] = {}
+        for b in flat.bonds.values():
+            self.var_of_symbol[bond_symbol("e", b.id)] = ("e", b.id)
+            self.var_of_symbol[bond_symbol("f", b.id)] = ("f", b.id)
+        for name in flat.signals:
+            self.var_of_symbol[signal_symbol(name)] = ("sig", name)
+        for el in flat.elements.values():
+            if el.kind in ("De", "Df"):
+                self.var_of_symbol[signal_symbol(el.id)] = ("det", el.id)
+        self.dependent_symbols: dict[sympy.Symbol, str] = {}
+
+    # ------------------------------------------------------------ evaluation
+
+    def value(self, var: tuple[str, str]) -> sympy.Expr:
+        """Return the expression of ``var`` in states, inputs, parameters and unknowns."""
+        found = self.memo.get(var)
+        if found is not None:
+            return found
+        if var in self.on_stack:
+            return self._tear(var)
+        self.on_stack[var] = len(self.stack)
+        self.stack.append(var)
+        try:
+            expr = self._define(var)
+        finally:
+            self.stack.pop()
+            del self.on_stack[var]
+        if var in self.torn:
+            sym = self.torn[var]
+            self.tear_eqs.append((sym, expr, self.loop_elements[var]))
+            expr = sym
+        self.memo[var] = expr
+        return expr
+
+    def _tear(self, var):
+        sym = self.torn.get(var)
+        if sym is None:
+            kind, name = var
+            label = f"{name}" if kind in ("sig", "det") else str(bond_symbol(kind, name))
+            sym = AlgSymbol(label, real=True)
+            self.torn[var] = sym
+            cycle = self.stack[self.on_stack[var]:]
+            elements = []
+            for v in cycle:
+                el = self._definer(v)
+                if el is not None and el not in elements:
+                    elements.append(el)
+            self.loop_elements[var] = tuple(elements)
+        return sym
+
+    def _definer(self, var) -> str | None:
+        kind, name = var
+        if kind in ("sig",):
+            return None
+        if kind == "det":
+            return name
+        b = self.flat.bonds[name]
+        at_stroke = b.from_element if self.caus.stroke[b.id] == "from" else b.to_element
+        other = b.to_element if at_stroke == b.from_element else b.from_element
+        return other if kind == "e" else at_stroke
+
+    def resolve(self, expr: sympy.Expr) -> sympy.Expr:
+        """Substitute bond variables, signals and detectors in ``expr`` by their values."""
+        if not isinstance(expr, sympy.Basic):
+            return expr
+        subs = {}
+        for sym in expr.free_symbols:
+            var = self.var_of_symbol.get(sym)
+            if var is not None:
+                subs[sym] = self.value(var)
+            elif sym in self.dependent_symbols:
+                subs[sym] = self.dependent_state(self.dependent_symbols[sym])
+        if not subs:
+            return expr
+        return expr.xreplace(subs)
+
+    def _define(self, var) -> sympy.Expr:
+        kind, name = var
+        if kind == "sig":
+            return self.resolve(self.flat.signals[name])
+        if kind == "det":
+            el = self.flat.elements[name]
+            (b,) = self.bonds_of[name]
+            if el.kind == "De":
+                return self.value(("e", b.id))
+            return _sgn_one_port(el, b) * self.value(("f", b.id))
+        b = self.flat.bonds[name]
+        el = self.flat.elements[self._definer(var)]
+        return self._element_defines(el, b, kind)
+
+    def _element_defines(self, el: FlatElement, b: FlatBond, kind: str) -> sympy.Expr:
+        k = el.kind
+        if k in ("J0", "J1"):
+            return self._junction(el, b, kind)
+        if k in ("TF", "MTF", "GY", "MGY"):
+            return self._two_port(el, b, kind)
+        if el.ports:
+            return self._field(el, b, kind)
+        sgn = _sgn_one_port(el, b)
+        if k in ("Se", "Sf"):
+            return input_symbol(el.id) * (sgn if k == "Sf" else 1)
+        if k in ("MSe", "MSf"):
+            value = self.resolve(el.attrs["value"])
+            return value * (sgn if k == "MSf" else 1)
+        if k == "De":
+            return sympy.Integer(0)
+        if k == "Df":
+            return sympy.Integer(0)
+        if k == "C":
+            if kind == "e":
+                q = bond_symbol("q", b.id)
+                return self._law(el, "e", {"q": q}, lambda: q / el.attrs["c"])
+            rate = self._rate_symbol(el, b, "q")
+            return sgn * rate
+        if k == "I":
+            if kind == "f":
+                p = bond_symbol("p", b.id)
+                return sgn * self._law(el, "f", {"p": p}, lambda: p / el.attrs["i"])
+            return self._rate_symbol(el, b, "p")
+        if k == "R":
+            if kind == "e":
+                f_seen = sgn * self.value(("f", b.id))
+                return self._law(el, "e", {"f": f_seen}, lambda: el.attrs["r"] * f_seen)
+            e_in = self.value(("e", b.id))
+            return sgn * self._law(el, "f", {"e": e_in}, lambda: e_in / el.attrs["r"])
+        raise AnalysisError(Problem(f"element {el.id!r} of kind {k} cannot define {kind}"
+                                    f"{b.id}", el.loc))
+
+    def _law(self, el: FlatElement, out: str, inputs: dict[str, sympy.Expr], default):
+        """Evaluate a one-port law for ``out`` given its inputs, inverting it if needed."""
+        if not el.laws:
+            return default()
+        lhs, rhs, text = el.laws[0]
+        out_sym = local_symbol(out)
+        local = {local_symbol(k): v for k, v in inputs.items()}
+        if lhs == out_sym and out_sym not in rhs.free_symbols:
+            expr = rhs
+        else:
+            expr = _solve_for(lhs - rhs, out_sym, el, text)
+        expr = self.resolve(expr.xreplace(local))
+        leftover = [s for s in expr.free_symbols if isinstance(s, LocalSymbol)]
+        if leftover:
+            raise AnalysisError(Problem(
+                f"element {el.id!r}: its law {text!r} uses {leftover[0]}, which this element "
+                f"does not know in its causality (it computes {out} from "
+                f"{', '.join(inputs) or 'nothing'})", el.loc))
+        return expr
+
+    def _rate_symbol(self, el: FlatElement, b: FlatBond, state: str) -> AlgSymbol:
+        sym = self.rate_symbols.get(el.id)
+        if sym is None:
+            sym = AlgSymbol(f"der({bond_symbol(state, b.id)})", real=True)
+            self.rate_symbols[el.id] = sym
+            self.dependent_symbols[bond_symbol(state, b.id)] = el.id
+        return sym
+
+    def dependent_state(self, el_id: str) -> sympy.Expr:
+        """Return the state of a derivative-causal element as a function of the others."""
+        found = self.dependent.get(el_id)
+        if found is not None:
+            return found
+        el = self.flat.elements[el_id]
+        (b,) = self.bonds_of[el_id]
+        sgn = _sgn_one_port(el, b)
+        if el.kind == "C":
+            e_in = self.value(("e", b.id))
+            q = local_symbol("q")
+            if el.laws:
+                lhs, rhs, text = el.laws[0]
+                expr = _solve_for(lhs - rhs, q, el, text).xreplace({local_symbol("e"): e_in})
+                expr = self.resolve(expr)
+            else:
+                expr = el.attrs["c"] * e_in
+        else:
+            f_in = sgn * self.value(("f", b.id))
+            p = local_symbol("p")
+            if el.laws:
+                lhs, rhs, text = el.laws[0]
+                expr = _solve_for(lhs - rhs, p, el, text).xreplace({local_symbol("f"): f_in})
+                expr = self.resolve(expr)
+            else:
+                expr = el.attrs["i"] * f_in
+        self.dependent[el_id] = expr
+        return expr
+
+    def _junction(self, el: FlatElement, b: FlatBond, kind: str) -> sympy.Expr:
+        bonds = self.bonds_of[el.id]
+        def dir_(x: FlatBond) -> int:
+            return 1 if x.to_element == el.id else -1
+        def recv(x: FlatBond) -> bool:
+            return self.caus.receives_effort(x, el.id)
+        if el.kind == "J0":
+            special = next(x for x in bonds if recv(x))
+            if kind == "e":
+                return self.value(("e", special.id))
+            terms = [dir_(x) * self.value(("f", x.id)) for x in bonds if x is not special]
+            return -dir_(special) * sympy.Add(*terms)
+        special = next(x for x in bonds if not recv(x))
+        if kind == "f":
+            return self.value(("f", special.id))
+        terms = [dir_(x) * self.value(("e", x.id)) for x in bonds if x is not special]
+        return -dir_(special) * sympy.Add(*terms)
+
+    def _two_port(self, el: FlatElement, b: FlatBond, kind: str) -> sympy.Expr:
+        b1, b2 = self.bonds_of[el.id]
+        if _port_of(el, b1) != "p1":
+            b1, b2 = b2, b1
+        s1 = 1 if b1.to_element == el.id else -1
+        s2 = 1 if b2.from_element == el.id else -1
+        gyr = el.kind in ("GY", "MGY")
+        ratio = self.resolve(el.attrs["r" if gyr else "n"])
+        me = b is b1
+        if not gyr:
+            # e1 = n e2 ; f2 = n f1  (port flows oriented: into p1, out of p2)
+            if kind == "e":
+                return ratio * self.value(("e", b2.id)) if me else self.value(("e", b1.id)) / ratio
+            if me:
+                return s1 * (s2 * self.value(("f", b2.id))) / ratio
+            return s2 * ratio * s1 * self.value(("f", b1.id))
+        # e1 = r f2 ; e2 = r f1
+        if kind == "e":
+            if me:
+                return ratio * s2 * self.value(("f", b2.id))
+            return ratio * s1 * self.value(("f", b1.id))
+        if me:
+            return s1 * self.value(("e", b2.id)) / ratio
+        return s2 * self.value(("e", b1.id)) / ratio
+
+    def _field(self, el: FlatElement, b: FlatBond, kind: str) -> sympy.Expr:
+        port = _port_of(el, b)
+        sgn = _sgn_one_port(el, b)
+        state = {"C": "q", "I": "p"}.get(el.kind)
+        if el.id in self.derivative:
+            raise AnalysisError(Problem(
+                f"field {el.id!r} is forced into derivative causality on port(s) "
+                f"{', '.join(self.caus.derivative_ports.get(el.id, []))}; bgconvert handles "
+                f"fields only in integral causality: add compliance or change the graph",
+                el.loc))
+        known: dict[sympy.Symbol, sympy.Expr] = {}
+        outputs: list[sympy.Symbol] = []
+        for x in self.bonds_of[el.id]:
+            xp = _port_of(el, x)
+            xs = _sgn_one_port(el, x)
+            if state:
+                known[local_symbol(f"{state}_{xp}")] = bond_symbol(state, x.id)
+                outputs.append(local_symbol(f"{'e' if el.kind == 'C' else 'f'}_{xp}"))
+                continue
+            if self.caus.receives_effort(x, el.id):
+                outputs.append(local_symbol(f"f_{xp}"))
+            else:
+                outputs.append(local_symbol(f"e_{xp}"))
+        want = local_symbol(f"{kind}_{port}")
+        solved = {}
+        for lhs, rhs, _text in el.laws:
+            if lhs in outputs and not (rhs.free_symbols & set(outputs)):
+                solved[lhs] = rhs
+        if want not in solved:
+            eqs = [lhs - rhs for lhs, rhs, _ in el.laws]
+            sols = sympy.solve(eqs, outputs, dict=True)
+            if len(sols) != 1 or want not in sols[0]:
+                raise AnalysisError(Problem(
+                    f"field {el.id!r}: cannot solve its laws for {want} in the assigned "
+                    f"causality ({'no' if not sols else 'several'} solutions)", el.loc))
+            solved = sols[0]
+        expr = solved[want]
+        inputs = {}
+        for x in self.bonds_of[el.id]:
+            xp = _port_of(el, x)
+            xs = _sgn_one_port(el, x)
+            if state:
+                continue
+            if self.caus.receives_effort(x, el.id):
+                inputs[local_symbol(f"e_{xp}")] = ("e", x)
+            else:
+                inputs[local_symbol(f"f_{xp}")] = ("f", x, xs)
+        subs = dict(known)
+        for sym in expr.free_symbols:
+            if sym in inputs:
+                spec = inputs[sym]
+                if spec[0] == "e":
+                    subs[sym] = self.value(("e", spec[1].id))
+                else:
+                    subs[sym] = spec[2] * self.value(("f", spec[1].id))
+        expr = self.resolve(expr.xreplace(subs))
+        if kind == "f":
+            expr = sgn * expr
+        return expr
+
+
+def _solve_for(residual: sympy.Expr, sym: sympy.Symbol, el: FlatElement, text: str):
+    """Solve ``residual = 0`` for ``sym``, refusing several branches."""
+    try:
+        sols = sympy.solve(residual, sym, dict=False)
+    except NotImplementedError:
+        sols = []
+    if not sols:
+        raise AnalysisError(Problem(
+            f"element {el.id!r}: its law {text!r} cannot be inverted for {sym} "
+            f"(the causality needs {sym} as the output)", el.loc))
+    if len(sols) > 1:
+        raise AnalysisError(Problem(
+            f"element {el.id!r}: inverting its law {text!r} for {sym} gives "
+            f"{len(sols)} branches ({', '.join(map(str, sols[:3]))}); write the law in the "
+            f"form the causality needs", el.loc))
+    return sols[0]
+
+
+def derive(flat: FlatGraph, caus: Causality) -> Derivation:
+    """Derive rates, outputs and algebraic equations of ``flat`` under ``caus``."""
+    result: list[Derivation] = []
+    error: list[BaseException] = []
+
+    def run():
+        try:
+            result.append(_derive(flat, caus))
+        except BaseException as exc:  # re-raised in the caller's thread
+            error.append(exc)
+
+    # Deep graphs recurse deeply; a big stack keeps that off the hot path.
+    old_limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(old_limit, 1_000_000))
+    old_size = threading.stack_size()
+    threading.stack_size(512 * 1024 * 1024)
+    try:
+        worker = threading.Thread(target=run)
+        worker.start()
+        worker.join()
+    finally:
+        threading.stack_size(old_size)
+        sys.setrecursionlimit(old_limit)
+    if error:
+        raise error[0]
+    return result[0]
+
+
+def _derive(flat: FlatGraph, caus: Causality) -> Derivation:
+    d = _Deriver(flat, caus)
+    states = []
+    rates = []
+    for el in flat.elements.values():
+        if el.kind not in ("C", "I") or el.id in d.derivative:
+            continue
+        bonds = d.bonds_of[el.id]
+        if el.ports:
+            order = {p: i for i, p in enumerate(el.ports)}
+            bonds = sorted(bonds, key=lambda x: order.get(_port_of(el, x), 0))
+        for b in bonds:
+            kind = "q" if el.kind == "C" else "p"
+            sym = bond_symbol(kind, b.id)
+            port = _port_of(el, b) if el.ports else None
+            idx = el.ports.index(port) if port in el.ports else 0
+            init = el.initial[idx] if el.initial else sympy.Integer(0)
+            if kind == "q":
+                rate = _sgn_one_port(el, b) * d.value(("f", b.id))
+            else:
+                rate = d.value(("e", b.id))
+            states.append((str(sym), sym, kind, init, el.id, b.id))
+            rates.append(rate)
+    # Every bond variable, so that loops anywhere are found and the rates of
+    # derivative-causal elements exist before outputs refer to their states.
+    for b in flat.bonds.values():
+        d.value(("e", b.id))
+        d.value(("f", b.id))
+    for name, (rate_expr, init, _src) in flat.integrators.items():
+        sym = signal_symbol(name)
+        states.append((name, sym, "integrator", init, None, None))
+        rates.append(d.resolve(rate_expr))
+    outputs = [(out, d.resolve(value)) for out, value in flat.outputs]
+    deriv = Derivation(states, rates, outputs, [])
+    deriv.bond_values = dict(d.memo)
+    _solve_loops(d, deriv)
+    _eliminate_derivative(d, deriv)
+    return deriv
+
+
+def _linear_solve(eqs, unknowns):
+    """Solve linear ``eqs`` (= 0) for ``unknowns``, or return None when not linear."""
+    usyms = set(unknowns)
+    for e in eqs:
+        for u in unknowns:
+            if sympy.diff(e, u).free_symbols & usyms:
+                return None
+    try:
+        mat, vec = sympy.linear_eq_to_matrix([sympy.expand(e) for e in eqs], unknowns)
+    except (ValueError, sympy.polys.polyerrors.PolynomialError):
+        return None
+    if mat.det() == 0:
+        return None
+    sol = mat.LUsolve(vec)
+    return {u: sympy.together(s) for u, s in zip(unknowns, sol)}
+
+
+def _apply(deriv: Derivation, subs: dict, d: _Deriver) -> None:
+    deriv.rates = [r.xreplace(subs) for r in deriv.rates]
+    deriv.outputs = [(o, v.xreplace(subs)) for o, v in deriv.outputs]
+    deriv.algebraics = [(s, g.xreplace(subs), o, els) for s, g, o, els in deriv.algebraics]
+    for k in list(d.dependent):
+        d.dependent[k] = d.dependent[k].xreplace(subs)
+    deriv.bond_values = {k: v.xreplace(subs) for k, v in deriv.bond_values.items()}
+
+
+def _solve_loops(d: _Deriver, deriv: Derivation) -> None:
+    if not d.tear_eqs:
+        return
+    syms = [s for s, _, _ in d.tear_eqs]
+    for _s, _e, els in d.tear_eqs:
+        deriv.loops.append(els)
+    # Tear equations may mention each other's unknowns: solve them together.
+    eqs = [s - e for s, e, _ in d.tear_eqs]
+    sol = _linear_solve(eqs, syms)
+    if sol is not None:
+        _apply(deriv, sol, d)
+        return
+    deriv.warnings.append(
+        f"{len(syms)} algebraic loop variable(s) kept implicit: the loop is nonlinear")
+    deriv.algebraics = [(s, s - e, "loop", els) for s, e, els in d.tear_eqs]
+
+
+def _eliminate_derivative(d: _Deriver, deriv: Derivation) -> None:
+    if not d.rate_symbols:
+        return
+    state_syms = [s[1] for s in deriv.states]
+    rate_of = dict(zip(state_syms, deriv.rates))
+    input_rates = {}
+    for el in d.flat.elements.values():
+        if el.kind in ("Se", "Sf"):
+            input_rates[input_symbol(el.id)] = None  # filled by the packager
+    eqs = []
+    unknowns = []
+    for el_id, z in d.rate_symbols.items():
+        q_dep = d.dependent_state(el_id)
+        total = sympy.diff(q_dep, TIME)
+        for x in q_dep.free_symbols:
+            if x in rate_of:
+                total += sympy.diff(q_dep, x) * rate_of[x]
+            elif x in input_rates:
+                total += sympy.diff(q_dep, x) * _input_rate_symbol(x)
+        eqs.append(z - total)
+        unknowns.append(z)
+    alg_syms = {s for s, *_ in deriv.algebraics}
+    if alg_syms:
+        raise AnalysisError(Problem(
+            "derivative causality together with a nonlinear algebraic loop is not supported: "
+            f"elements {', '.join(d.rate_symbols)}"))
+    sol = _linear_solve(eqs, unknowns)
+    for el_id, q_dep in d.dependent.items():
+        deriv.dependent_states[_dependent_symbol(d, el_id)] = q_dep
+    if sol is not None:
+        _apply(deriv, sol, d)
+        return
+    deriv.warnings.append(
+        "derivative-causal storage kept as a semi-explicit DAE: its constraint is nonlinear "
+        "in the dependent rates")
+    deriv.algebraics.extend(
+        (z, eq, "derivative", (el_id,))
+        for (el_id, z), eq in zip(d.rate_symbols.items(), eqs))
+
+
+def _dependent_symbol(d: _Deriver, el_id: str) -> sympy.Symbol:
+    for sym, owner in d.dependent_symbols.items():
+        if owner == el_id:
+            return sym
+    raise KeyError(el_id)
+
+
+_INPUT_RATES: dict[sympy.Symbol, sympy.Symbol] = {}
+
+
+def _input_rate_symbol(u: sympy.Symbol) -> sympy.Symbol:
+    """A placeholder for du/dt; the packager replaces it by the derivative of u's course."""
+    sym = _INPUT_RATES.get(u)
+    if sym is None:
+        sym = AlgSymbol(f"der({u})", real=True)
+        _INPUT_RATES[u] = sym
+    return sym
+
+
+def input_rate_symbols() -> dict[sympy.Symbol, sympy.Symbol]:
+    """Return the map input symbol -> placeholder for its time derivative."""
+    return dict(_INPUT_RATES)

@@ -1,0 +1,157 @@
+"""The analysis result that every emitter prints: equations in Cauchy form.
+
+A model is a semi-explicit system in the states ``x`` and, only where the
+analysis could not make it explicit, algebraic unknowns ``z``::
+
+    dx/dt = f(t, x, u, z, p)
+    0     = g(t, x, u, z, p)          (empty for an explicit ODE)
+    y     = h(t, x, u, z, p)
+    u     = u(t, p)                    (the Se/Sf time courses)
+
+Expressions are sympy; symbols are the ones named here.  The emitters map
+every symbol to a safe identifier of their target (``converters.printing.naming``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy
+
+#: The time symbol of every model.
+TIME = sympy.Symbol("t", real=True)
+#: The Laplace variable of transfer functions.
+LAPLACE = sympy.Symbol("s")
+
+
+class InputSymbol(sympy.Symbol):
+    """An Se/Sf input ``u``; its own class because element ids may equal parameter names."""
+
+
+@dataclass(frozen=True)
+class ParamInfo:
+    """A model parameter with its numeric value and defining expression."""
+
+    name: str
+    symbol: sympy.Symbol
+    value: float
+    expr: sympy.Expr  # a number, or an expression of earlier parameters
+    unit: str | None = None
+    description: str | None = None
+
+    @property
+    def is_literal(self) -> bool:
+        """True when the parameter is a plain number (tunable on its own)."""
+        return bool(self.expr.is_Number)
+
+
+@dataclass(frozen=True)
+class StateInfo:
+    """A state: a storage element's ``pN``/``qN`` or an integrator."""
+
+    name: str
+    symbol: sympy.Symbol
+    kind: str  # "p", "q" or "integrator"
+    initial: sympy.Expr  # in parameters
+    element: str | None = None
+    bond: str | None = None
+    description: str | None = None
+
+
+@dataclass(frozen=True)
+class InputInfo:
+    """An input of the model (an Se or Sf), named by its element id."""
+
+    name: str
+    symbol: sympy.Symbol
+    kind: str  # "Se" or "Sf"
+    value: sympy.Expr  # the time course, in t and parameters
+    description: str | None = None
+
+
+@dataclass(frozen=True)
+class OutputInfo:
+    """A declared output (or, without declarations, a state)."""
+
+    name: str
+    expr: sympy.Expr
+    unit: str | None = None
+    description: str | None = None
+
+
+@dataclass(frozen=True)
+class AlgebraicInfo:
+    """An algebraic unknown ``z`` with its residual equation ``0 = g``.
+
+    ``origin`` is ``"loop"`` for an algebraic loop the analysis could not solve
+    symbolically, or ``"derivative"`` for a derivative-causal storage element
+    whose elimination was not possible.
+    """
+
+    name: str
+    symbol: sympy.Symbol
+    residual: sympy.Expr
+    guess: sympy.Expr
+    origin: str
+    elements: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class TimeEvent:
+    """Instants where an input or law is discontinuous in time.
+
+    ``kind`` is ``"at"`` (one instant ``time``) or ``"periodic"``
+    (``time + k*period`` and ``time + width + k*period`` for k >= 0).
+    The fields are expressions in the parameters.
+    """
+
+    kind: str
+    time: sympy.Expr
+    period: sympy.Expr | None = None
+    width: sympy.Expr | None = None
+
+
+@dataclass(frozen=True)
+class ExperimentInfo:
+    """Simulation settings with defaults filled in."""
+
+    start: float = 0.0
+    stop: float = 1.0
+    points: int = 501
+    rtol: float = 1e-6
+    atol: float = 1e-9
+
+    def grid(self):
+        """Return the output grid: ``points`` instants from start to stop inclusive."""
+        import numpy as np
+
+        return np.linspace(self.start, self.stop, self.points)
+
+
+@dataclass(frozen=True)
+class EquationModel:
+    """State equations of a flattened bond graph, ready to print."""
+
+    name: str
+    description: str | None
+    parameters: tuple[ParamInfo, ...]
+    states: tuple[StateInfo, ...]
+    inputs: tuple[InputInfo, ...]
+    derivatives: tuple[sympy.Expr, ...]  # aligned with states
+    outputs: tuple[OutputInfo, ...]
+    algebraics: tuple[AlgebraicInfo, ...] = ()
+    events: tuple[TimeEvent, ...] = ()
+    experiment: ExperimentInfo = field(default_factory=ExperimentInfo)
+    derivative_causality: tuple[str, ...] = ()
+    algebraic_loops: tuple[tuple[str, ...], ...] = ()
+    warnings: tuple[str, ...] = ()
+    source: str | None = None
+
+    @property
+    def is_explicit(self) -> bool:
+        """True when the model is an explicit ODE (no algebraic unknowns)."""
+        return not self.algebraics
+
+    def param_values(self) -> dict[str, float]:
+        """Return the parameter values by name, in declaration order."""
+        return {p.name: p.value for p in self.parameters}

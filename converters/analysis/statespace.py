@@ -1,0 +1,255 @@
+"""Linear models: A, B, C, D matrices, transfer functions and linearisation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy
+
+from converters.analysis.model import LAPLACE, TIME, EquationModel
+
+#: Past this many states, transfer functions are computed numerically.
+SYMBOLIC_TF_LIMIT = 12
+
+
+@dataclass(frozen=True)
+class StateSpace:
+    """``dx/dt = A x + B u``, ``y = C x + D u``; entries are sympy in the parameters.
+
+    The matrices are sympy ``SparseMatrix``; :meth:`numeric` evaluates them.
+    """
+
+    A: sympy.SparseMatrix
+    B: sympy.SparseMatrix
+    C: sympy.SparseMatrix
+    D: sympy.SparseMatrix
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+    def numeric(self, model: EquationModel, values: dict[str, float] | None = None,
+                sparse: bool | None = None):
+        """Return (A, B, C, D) as numbers: scipy.sparse CSR when large, else numpy arrays."""
+        from converters.analysis.api import parameter_substitution
+
+        subs = parameter_substitution(model, values)
+        n = self.A.shape[0]
+        sparse = n > 200 if sparse is None else sparse
+        mats = []
+        for mat in (self.A, self.B, self.C, self.D):
+            rows, cols, vals = [], [], []
+            for (i, j), v in mat.todok().items():
+                rows.append(i)
+                cols.append(j)
+                vals.append(float(v.xreplace(subs)) if v.free_symbols else float(v))
+            if sparse:
+                import scipy.sparse as sp
+
+                mats.append(sp.csr_matrix((vals, (rows, cols)), shape=mat.shape))
+            else:
+                dense = np.zeros(mat.shape)
+                for i, j, v in zip(rows, cols, vals):
+                    dense[i, j] = v
+                mats.append(dense)
+        return tuple(mats)
+
+
+def _linear_parts(expr: sympy.Expr, variables: frozenset) -> dict | None:
+    """Split ``expr`` into {variable: coefficient, 1: constant}, or None when nonlinear.
+
+    A walk over the expression tree, so that the cost is linear in its size
+    (``expand`` would be orders of magnitude slower on large models).
+    """
+    if expr.is_Symbol:
+        return {expr: sympy.Integer(1)} if expr in variables else {1: expr}
+    if not (expr.free_symbols & variables):
+        return {1: expr}
+    if expr.is_Add:
+        total: dict = {}
+        for arg in expr.args:
+            part = _linear_parts(arg, variables)
+            if part is None:
+                return None
+            for key, value in part.items():
+                total[key] = total[key] + value if key in total else value
+        return total
+    if expr.is_Mul:
+        factor = sympy.Integer(1)
+        inner = None
+        for arg in expr.args:
+            if arg.free_symbols & variables:
+                if inner is not None:
+                    return None  # a product of two variables
+                inner = arg
+            else:
+                factor = factor * arg
+        part = _linear_parts(inner, variables)
+        if part is None:
+            return None
+        return {key: factor * value for key, value in part.items()}
+    return None
+
+
+def _linear_row(expr: sympy.Expr, index: dict[sympy.Symbol, int], variables: frozenset):
+    """Return {column: coefficient} of ``expr`` linear in ``index``'s symbols, or None."""
+    parts = _linear_parts(expr, variables)
+    if parts is None:
+        return None
+    constant = parts.pop(1, sympy.Integer(0))
+    if constant != 0:
+        return None  # affine, not linear: a constant forcing that is not an input
+    return {index[var]: coeff for var, coeff in parts.items()}
+
+
+def state_space(model: EquationModel) -> StateSpace | None:
+    """Return the symbolic A, B, C, D of ``model``, or None when it is not linear.
+
+    A model is linear when every rate and output is a linear combination of
+    states and inputs with coefficients in the parameters only.
+    """
+    if model.algebraics:
+        return None
+    xs = [s.symbol for s in model.states]
+    us = [u.symbol for u in model.inputs]
+    index = {s: i for i, s in enumerate(xs)}
+    index.update({u: len(xs) + k for k, u in enumerate(us)})
+    forbidden = {TIME}
+    variables = frozenset(index)
+    n, m = len(xs), len(us)
+    rows_x, rows_y = [], []
+    for expr in model.derivatives:
+        if expr.free_symbols & forbidden or expr.has(sympy.Piecewise):
+            return None
+        row = _linear_row(expr, index, variables)
+        if row is None or any(c.free_symbols & variables for c in row.values()):
+            return None
+        rows_x.append(row)
+    for out in model.outputs:
+        expr = out.expr
+        if expr.free_symbols & forbidden or expr.has(sympy.Piecewise):
+            return None
+        row = _linear_row(expr, index, variables)
+        if row is None:
+            return None
+        rows_y.append(row)
+    p = len(rows_y)
+
+    def split(rows, nrows):
+        a, b = {}, {}
+        for i, row in enumerate(rows):
+            for col, c in row.items():
+                if c == 0:
+                    continue
+                if col < n:
+                    a[(i, col)] = c
+                else:
+                    b[(i, col - n)] = c
+        return sympy.SparseMatrix(nrows, n, a), sympy.SparseMatrix(nrows, m, b)
+
+    A, B = split(rows_x, n)
+    C, D = split(rows_y, p)
+    return StateSpace(A, B, C, D, tuple(s.name for s in model.states),
+                      tuple(u.name for u in model.inputs), tuple(o.name for o in model.outputs))
+
+
+@dataclass(frozen=True)
+class TransferFunction:
+    """``H(s) = num(s)/den(s)`` from one input to one output."""
+
+    output: str
+    input: str
+    num: sympy.Expr
+    den: sympy.Expr
+    symbolic: bool
+
+
+def characteristic_polynomial(A: sympy.Matrix) -> sympy.Expr:
+    """Return det(sI - A) by Berkowitz's division-free algorithm."""
+    n = A.shape[0]
+    if n == 0:
+        return sympy.Integer(1)
+    return sympy.Matrix(A).charpoly(LAPLACE).as_expr()
+
+
+def transfer_functions(model: EquationModel, ss: StateSpace | None = None,
+                       output: str | None = None, input: str | None = None,
+                       symbolic: bool | None = None) -> list[TransferFunction]:
+    """Return H(s) = C (sI - A)^-1 B + D for every output/input pair.
+
+    Symbolically (fraction-free) up to :data:`SYMBOLIC_TF_LIMIT` states:
+    the numerator of pair (i, j) is ``det(sI - A + B_j C_i) - det(sI - A)
+    + D_ij det(sI - A)``, which needs no matrix inverse.  Larger models get
+    numeric coefficients.
+    """
+    ss = ss or state_space(model)
+    if ss is None:
+        return []
+    n = ss.A.shape[0]
+    symbolic = n <= SYMBOLIC_TF_LIMIT if symbolic is None else symbolic
+    out = []
+    if symbolic:
+        A = sympy.Matrix(ss.A)
+        den = characteristic_polynomial(A)
+        for i, oname in enumerate(ss.outputs):
+            if output is not None and oname != output:
+                continue
+            Ci = sympy.Matrix(ss.C[i, :])
+            for j, uname in enumerate(ss.inputs):
+                if input is not None and uname != input:
+                    continue
+                Bj = sympy.Matrix(ss.B[:, j])
+                shifted = characteristic_polynomial(A - Bj * Ci)
+                num = sympy.expand(shifted - den + ss.D[i, j] * den)
+                out.append(TransferFunction(oname, uname, sympy.collect(num, LAPLACE),
+                                            sympy.collect(sympy.expand(den), LAPLACE), True))
+        return out
+    from scipy import signal
+
+    A, B, C, D = (np.asarray(x.todense()) if hasattr(x, "todense") else x
+                  for x in ss.numeric(model, sparse=False))
+    for j, uname in enumerate(ss.inputs):
+        if input is not None and uname != input:
+            continue
+        nums, den = signal.ss2tf(A, B, C, D, input=j)
+        for i, oname in enumerate(ss.outputs):
+            if output is not None and oname != output:
+                continue
+            num_expr = sympy.Poly(list(map(float, nums[i])), LAPLACE).as_expr()
+            den_expr = sympy.Poly(list(map(float, den)), LAPLACE).as_expr()
+            out.append(TransferFunction(oname, uname, num_expr, den_expr, False))
+    return out
+
+
+def linearize(model: EquationModel, x0=None, u0=None, t0: float | None = None,
+              values: dict[str, float] | None = None):
+    """Return numeric (A, B, C, D): the Jacobians at an operating point.
+
+    The default point is the initial state with the inputs at the start time.
+    """
+    from converters.analysis.api import parameter_substitution
+
+    subs = parameter_substitution(model, values)
+    t0 = model.experiment.start if t0 is None else t0
+    xs = [s.symbol for s in model.states]
+    us = [u.symbol for u in model.inputs]
+    if x0 is None:
+        x0 = [float(s.initial.xreplace(subs)) for s in model.states]
+    if u0 is None:
+        u0 = [float(u.value.xreplace(subs).xreplace({TIME: t0})) for u in model.inputs]
+    point = dict(subs)
+    point.update(dict(zip(xs, map(sympy.Float, x0))))
+    point.update(dict(zip(us, map(sympy.Float, u0))))
+    point[TIME] = sympy.Float(t0)
+
+    def jac(exprs, wrt):
+        mat = np.zeros((len(exprs), len(wrt)))
+        for i, e in enumerate(exprs):
+            for j, v in enumerate(wrt):
+                if v in e.free_symbols:
+                    mat[i, j] = float(sympy.diff(e, v).xreplace(point))
+        return mat
+
+    f = list(model.derivatives)
+    g = [o.expr for o in model.outputs]
+    return jac(f, xs), jac(f, us), jac(g, xs), jac(g, us)

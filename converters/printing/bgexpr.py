@@ -1,0 +1,91 @@
+"""Print sympy expressions in the expression grammar of FORMAT.md."""
+
+from __future__ import annotations
+
+import sympy
+from sympy.printing.precedence import precedence
+from sympy.printing.str import StrPrinter
+
+
+class BondGraphPrinter(StrPrinter):
+    """A StrPrinter that writes FORMAT.md's grammar: ``^``, ``if()``, ``and``/``or``."""
+
+    printmethod = "_bgexpr"
+    _default_settings = dict(StrPrinter._default_settings, order="none")
+
+    _FUNCS = {"Abs": "abs", "ceiling": "ceil", "Mod": "mod", "Min": "min", "Max": "max"}
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.as_base_exp()
+        if exp == sympy.S.Half:
+            return f"sqrt({self._print(base)})"
+        if exp == -sympy.S.Half:
+            return f"1/sqrt({self._print(base)})"
+        if exp == -1:
+            return f"1/{self.parenthesize(base, precedence(expr), strict=False)}"
+        prec = precedence(expr)
+        return f"{self.parenthesize(base, prec, strict=True)}^{self.parenthesize(exp, prec)}"
+
+    def _print_Function(self, expr):
+        name = self._FUNCS.get(type(expr).__name__, type(expr).__name__)
+        args = list(expr.args)
+        if name in ("min", "max") and len(args) > 2:
+            inner = type(expr)(*args[1:])
+            return f"{name}({self._print(args[0])}, {self._print(inner)})"
+        return f"{name}({', '.join(self._print(a) for a in args)})"
+
+    _print_Abs = _print_Function
+    _print_Mod = _print_Function
+    _print_Min = _print_Function
+    _print_Max = _print_Function
+    _print_ceiling = _print_Function
+    _print_floor = _print_Function
+    _print_sign = _print_Function
+
+    def _print_Piecewise(self, expr):
+        pieces = list(expr.args)
+        value, cond = pieces[-1]
+        text = self._print(value) if cond == sympy.true else f"if({self._print(cond)}, " \
+            f"{self._print(value)}, 0)"
+        for value, cond in reversed(pieces[:-1]):
+            text = f"if({self._print(cond)}, {self._print(value)}, {text})"
+        return text
+
+    def _print_And(self, expr):
+        return " and ".join(self.parenthesize(a, precedence(expr)) for a in expr.args)
+
+    def _print_Or(self, expr):
+        return " or ".join(self.parenthesize(a, precedence(expr)) for a in expr.args)
+
+    def _print_Not(self, expr):
+        return f"not ({self._print(expr.args[0])})"
+
+    def _print_Relational(self, expr):
+        op = {"==": "==", "!=": "!="}.get(expr.rel_op, expr.rel_op)
+        return f"{self.parenthesize(expr.lhs, 40)} {op} {self.parenthesize(expr.rhs, 40)}"
+
+    def _print_BooleanTrue(self, expr):
+        return "1 > 0"
+
+    def _print_BooleanFalse(self, expr):
+        return "1 < 0"
+
+    def _print_Exp1(self, expr):
+        return "exp(1)"
+
+    def _print_Pi(self, expr):
+        return "pi"
+
+    def _print_Symbol(self, expr):
+        return expr.name
+
+
+_PRINTER = BondGraphPrinter()
+
+
+def bgexpr(expr) -> str:
+    """Return ``expr`` as text in FORMAT.md's expression grammar."""
+    return _PRINTER.doprint(sympy.sympify(expr) if not isinstance(expr, sympy.Basic) else expr)
