@@ -107,14 +107,18 @@ class _Scap:
                 f"causal conflict at {kind} junction {el_id!r}: more than one bond imposes its "
                 f"{what}: " + "; ".join(culprits), self.flat.elements[el_id].loc))
         if special == 1 and known < len(bonds):
+            cause = next(self.reason[b.id] for b, end in bonds if b.id in self.stroke
+                         and self._is_special(kind, self.stroke[b.id] == end))
             for b, end in bonds:
                 if b.id not in self.stroke:
                     # Not special: on J0 the junction gives effort, on J1 it receives it.
-                    self.set(b, el_id, end, kind == "J1", f"junction {el_id}")
+                    self.set(b, el_id, end, kind == "J1", f"{kind} junction {el_id} "
+                             f"(its {what} comes from {_origin(cause)})")
         elif special == 0 and known == len(bonds) - 1:
             for b, end in bonds:
                 if b.id not in self.stroke:
-                    self.set(b, el_id, end, kind == "J0", f"junction {el_id}")
+                    self.set(b, el_id, end, kind == "J0",
+                             f"{kind} junction {el_id} (no other bond imposes its {what})")
         elif special == 0 and known == len(bonds) and bonds:
             raise AnalysisError(Problem(
                 f"causal conflict at {kind} junction {el_id!r}: no bond imposes its {what} "
@@ -138,7 +142,15 @@ class _Scap:
         known_b, known_e, free_b, free_e = (b1, e1, b2, e2) if k1 else (b2, e2, b1, e1)
         recv = self.stroke[known_b.id] == known_e
         want = recv if kind in ("GY", "MGY") else not recv
-        self.set(free_b, el_id, free_e, want, f"{kind} {el_id}")
+        self.set(free_b, el_id, free_e, want,
+                 f"{kind} {el_id} (driven from {_origin(self.reason[known_b.id])})")
+
+
+def _origin(reason: str) -> str:
+    """Return the first cause in a chain of propagation reasons."""
+    while " comes from " in reason or " driven from " in reason:
+        reason = reason.split(" from ", 1)[1].rstrip(")")
+    return reason
 
 
 # For each one-port kind in its preferred causality: does it receive effort?

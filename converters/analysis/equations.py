@@ -484,8 +484,7 @@ def _solve_loops(d: _Deriver, deriv: Derivation) -> None:
     if not d.tear_eqs:
         return
     syms = [s for s, _, _ in d.tear_eqs]
-    for _s, _e, els in d.tear_eqs:
-        deriv.loops.append(els)
+    deriv.loops.extend(_merge_loops([els for _s, _e, els in d.tear_eqs]))
     # Tear equations may mention each other's unknowns: solve them together.
     eqs = [s - e for s, e, _ in d.tear_eqs]
     sol = _linear_solve(eqs, syms)
@@ -495,6 +494,19 @@ def _solve_loops(d: _Deriver, deriv: Derivation) -> None:
     deriv.warnings.append(
         f"{len(syms)} algebraic loop variable(s) kept implicit: the loop is nonlinear")
     deriv.algebraics = [(s, s - e, "loop", els) for s, e, els in d.tear_eqs]
+
+
+def _merge_loops(cycles: list[tuple[str, ...]]) -> list[tuple[str, ...]]:
+    """Merge torn cycles that share elements: one loop per strongly coupled group."""
+    groups: list[list[str]] = []
+    for cycle in cycles:
+        merged = [g for g in groups if set(g) & set(cycle)]
+        keep = [g for g in groups if not (set(g) & set(cycle))]
+        combined: list[str] = []
+        for g in merged + [list(cycle)]:
+            combined.extend(e for e in g if e not in combined)
+        groups = keep + [combined]
+    return [tuple(g) for g in groups]
 
 
 def _eliminate_derivative(d: _Deriver, deriv: Derivation) -> None:
