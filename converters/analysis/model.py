@@ -112,6 +112,20 @@ class TimeEvent:
 
 
 @dataclass(frozen=True)
+class EnergyInfo:
+    """Power bookkeeping of a graph whose storage is linear.
+
+    ``stored`` is the total stored energy; ``supplied`` the power delivered by
+    all sources; ``dissipated`` the power absorbed by all R elements.  Along a
+    trajectory, d(stored)/dt = supplied - dissipated.
+    """
+
+    stored: sympy.Expr
+    supplied: sympy.Expr
+    dissipated: sympy.Expr
+
+
+@dataclass(frozen=True)
 class ExperimentInfo:
     """Simulation settings with defaults filled in."""
 
@@ -146,6 +160,7 @@ class EquationModel:
     algebraic_loops: tuple[tuple[str, ...], ...] = ()
     warnings: tuple[str, ...] = ()
     source: str | None = None
+    energy: EnergyInfo | None = None
 
     @property
     def is_explicit(self) -> bool:

@@ -1,0 +1,70 @@
+"""The error measure of the verifier.
+
+For each output, the error is the largest absolute difference between a
+target and the reference over the experiment grid, divided by the
+reference's range (max - min), or by its magnitude where the range is flat.
+A target passes an output when that normalised error is at most ``rtol`` or
+the absolute error is at most ``atol``.
+
+Around a known discontinuity, in the manner of the Modelica Association's
+csv-compare, a sample may match any reference value within one grid step:
+a solver that steps a hair past a breakpoint is not a failure, while a
+wrong equation, which is wrong away from the breakpoints too, always is.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from converters.verify.result import OutputError
+
+DEFAULT_RTOL = 1e-4
+DEFAULT_ATOL = 1e-9
+
+
+def output_scale(y: np.ndarray) -> float:
+    """Return the scale of an output: its range, or its magnitude where the range is flat."""
+    if y.size == 0:
+        return 1.0
+    span = float(np.max(y) - np.min(y))
+    magnitude = float(np.max(np.abs(y)))
+    if span > 1e-9 * magnitude and span > 0:
+        return span
+    return magnitude if magnitude > 0 else 1.0
+
+
+def tube(t: np.ndarray, y: np.ndarray, cuts: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Return (lo, hi): the reference envelope allowed at each sample."""
+    lo = y.copy()
+    hi = y.copy()
+    if len(t) < 2 or not cuts:
+        return lo, hi
+    step = float(np.max(np.diff(t)))
+    for c in cuts:
+        near = np.nonzero(np.abs(t - c) <= step * 1.0000001)[0]
+        for i in near:
+            a, b = max(0, i - 1), min(len(t), i + 2)
+            lo[i] = min(lo[i], float(np.min(y[a:b])))
+            hi[i] = max(hi[i], float(np.max(y[a:b])))
+    return lo, hi
+
+
+def resample(t_from: np.ndarray, y_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:
+    """Return ``y_from`` on ``t_to``: as is when the grids agree, else linearly interpolated."""
+    if len(t_from) == len(t_to) and np.allclose(t_from, t_to, rtol=0,
+                                                atol=1e-9 * max(1.0, abs(t_to[-1]))):
+        return np.asarray(y_from, dtype=float)
+    return np.interp(t_to, t_from, y_from)
+
+
+def compare_output(name: str, t: np.ndarray, ref: np.ndarray, got: np.ndarray,
+                   cuts: list[float], rtol: float, atol: float) -> OutputError:
+    """Compare one output of a target with the reference."""
+    scale = output_scale(ref)
+    if got.shape != ref.shape or not np.all(np.isfinite(got)):
+        return OutputError(name, float("inf"), scale, float("inf"), False)
+    lo, hi = tube(t, ref, cuts)
+    err = np.maximum(0.0, np.maximum(lo - got, got - hi))
+    max_abs = float(np.max(err)) if err.size else 0.0
+    normalized = max_abs / scale
+    return OutputError(name, max_abs, scale, normalized, normalized <= rtol or max_abs <= atol)

@@ -1,0 +1,105 @@
+"""Simulate an FMU with fmpy and return named trajectories."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from converters.errors import ToolMissing
+
+
+def _fmpy():
+    try:
+        import fmpy
+    except ImportError as exc:
+        raise ToolMissing("simulating FMUs needs fmpy: pip install fmpy") from exc
+    return fmpy
+
+
+def validate(fmu: str | os.PathLike | bytes) -> list[str]:
+    """Return fmpy's list of problems with ``fmu`` (a path or the zip bytes); empty when valid."""
+    from fmpy.validation import validate_fmu
+
+    _fmpy()
+    with _as_file(fmu) as path:
+        return list(validate_fmu(str(path)))
+
+
+def simulate(fmu: str | os.PathLike | bytes, *, start: float | None = None,
+             stop: float | None = None, points: int | None = None, rtol: float | None = None,
+             outputs: Sequence[str] | None = None, fmi_type: str = "ModelExchange",
+             start_values: dict[str, float] | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Simulate ``fmu`` with fmpy and return the time grid and named trajectories.
+
+    Parameters
+    ----------
+    fmu : path or bytes
+        The FMU file, or its zip contents.
+    start, stop : float, optional
+        Time span; the FMU's DefaultExperiment when omitted.
+    points : int, optional
+        Number of output instants, start and stop included (``stepSize`` of
+        the DefaultExperiment when omitted).
+    rtol : float, optional
+        Relative tolerance (the absolute one is ``rtol`` times the states'
+        nominal values, which the FMU sets so that it is the model's ``atol``).
+    outputs : sequence of str, optional
+        Variable names to record; all outputs when omitted.
+    fmi_type : {"ModelExchange", "CoSimulation"}
+        Which interface to run; Model Exchange uses fmpy's CVode.
+    start_values : dict, optional
+        Parameter values to set before initialization.
+
+    Returns
+    -------
+    t : ndarray
+        The output instants (only the regular grid; event instants are not recorded).
+    values : dict[str, ndarray]
+        A trajectory per recorded variable, aligned with ``t``.
+    """
+    fmpy = _fmpy()
+    with _as_file(fmu) as path:
+        md = fmpy.read_model_description(str(path))
+        exp = md.defaultExperiment
+        t0 = float(start if start is not None else (exp.startTime if exp and exp.startTime else 0.0))
+        t1 = float(stop if stop is not None else (exp.stopTime if exp and exp.stopTime else 1.0))
+        if points is not None:
+            interval = (t1 - t0) / max(points - 1, 1)
+        elif exp is not None and exp.stepSize:
+            interval = float(exp.stepSize)
+        else:
+            interval = (t1 - t0) / 500
+        tol = rtol if rtol is not None else (float(exp.tolerance) if exp and exp.tolerance else 1e-6)
+        names = list(outputs) if outputs is not None else [
+            v.name for v in md.modelVariables if v.causality == "output"]
+        result = fmpy.simulate_fmu(
+            str(path), start_time=t0, stop_time=t1, solver="CVode", relative_tolerance=tol,
+            output_interval=interval, output=names, record_events=False, fmi_type=fmi_type,
+            start_values=start_values or {}, validate=False)
+    t = np.asarray(result["time"], dtype=float)
+    return t, {name: np.asarray(result[name], dtype=float) for name in names}
+
+
+class _as_file:
+    """Context manager giving a path for an FMU given as a path or as bytes."""
+
+    def __init__(self, fmu):
+        self.fmu = fmu
+        self.tmp = None
+
+    def __enter__(self) -> Path:
+        if isinstance(self.fmu, (bytes, bytearray)):
+            self.tmp = tempfile.TemporaryDirectory(prefix="bgfmu-run-")
+            path = Path(self.tmp.name) / "model.fmu"
+            path.write_bytes(bytes(self.fmu))
+            return path
+        return Path(self.fmu)
+
+    def __exit__(self, *exc):
+        if self.tmp is not None:
+            self.tmp.cleanup()
+        return False

@@ -1,0 +1,178 @@
+"""The reference trajectory, computed from the analysis's own equations.
+
+scipy integrates the state equations with tolerances 100 times tighter than
+the experiment's, restarting at every known discontinuity of the inputs, so
+that the reference is independent of every emitter.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy
+from scipy.integrate import solve_ivp
+
+from converters.analysis.api import breakpoints, parameter_substitution
+from converters.analysis.model import TIME, EquationModel
+
+
+@dataclass
+class Trajectory:
+    """Output trajectories on a time grid."""
+
+    time: np.ndarray
+    outputs: dict[str, np.ndarray]
+    states: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+
+def _lambdify(args, exprs):
+    # dummify: symbols from the file never become identifiers in generated code.
+    return sympy.lambdify(args, exprs, modules="numpy", dummify=True, cse=not isinstance(exprs, list) or len(exprs) < 500)
+
+
+class NumericModel:
+    """Numeric rate, output and residual functions of an EquationModel."""
+
+    def __init__(self, model: EquationModel, values: dict[str, float] | None = None,
+                 extra_rates: list[sympy.Expr] | None = None):
+        self.model = model
+        subs = parameter_substitution(model, values)
+        inputs = {u.symbol: u.value.xreplace(subs) for u in model.inputs}
+        def numeric(e):
+            return e.xreplace(inputs).xreplace(subs)
+        self.xs = [s.symbol for s in model.states]
+        self.zs = [a.symbol for a in model.algebraics]
+        args = [TIME] + self.xs + self.zs
+        rates = [numeric(r) for r in model.derivatives] + [numeric(r) for r in extra_rates or []]
+        self.n = len(self.xs)
+        self.extra = len(extra_rates or [])
+        self._rates = _lambdify(args, rates)
+        self._outputs = _lambdify(args, [numeric(o.expr) for o in model.outputs])
+        self.x0 = np.array([float(s.initial.xreplace(subs)) for s in model.states]
+                           + [0.0] * self.extra, dtype=float)
+        if self.zs:
+            residuals = [numeric(a.residual) for a in model.algebraics]
+            self._residual = _lambdify(args, residuals)
+            jac = sympy.Matrix(residuals).jacobian(self.zs)
+            self._rjac = _lambdify(args, jac)
+            self.z = np.array([float(a.guess.xreplace(subs)) for a in model.algebraics])
+        else:
+            self.z = np.zeros(0)
+        jac_x = sympy.Matrix(rates[: self.n]).jacobian(self.xs) if self.n <= 60 and not self.zs \
+            else None
+        self._jac = _lambdify(args, jac_x) if jac_x is not None else None
+
+    def solve_z(self, t: float, x) -> np.ndarray:
+        """Return the algebraic unknowns at (t, x) by Newton's method, warm-started."""
+        z = self.z.copy()
+        for _ in range(100):
+            g = np.atleast_1d(np.asarray(self._residual(t, *x, *z), dtype=float))
+            jac = np.atleast_2d(np.asarray(self._rjac(t, *x, *z), dtype=float))
+            step = np.linalg.solve(jac, g)
+            z = z - step
+            if np.max(np.abs(step)) <= 1e-14 * (1.0 + np.max(np.abs(z))):
+                break
+        else:
+            raise RuntimeError(f"Newton's method did not converge at t={t}")
+        self.z = z
+        return z
+
+    def rates(self, t: float, x) -> np.ndarray:
+        """Return dx/dt (and the extra rates) at (t, x)."""
+        xs = x[: self.n]
+        z = self.solve_z(t, xs) if self.zs else ()
+        return np.asarray(self._rates(t, *xs, *z), dtype=float).reshape(-1)
+
+    def jacobian(self, t: float, x):
+        """Return d(rates)/dx, or None when not available."""
+        xs = x[: self.n]
+        jac = np.asarray(self._jac(t, *xs), dtype=float).reshape(self.n, self.n)
+        if self.extra:
+            full = np.zeros((self.n + self.extra, self.n + self.extra))
+            full[: self.n, : self.n] = jac
+            return full
+        return jac
+
+    def outputs(self, t: np.ndarray, states: np.ndarray) -> dict[str, np.ndarray]:
+        """Return every output on the grid ``t`` given the states (one column per time)."""
+        result = {o.name: np.empty(len(t)) for o in self.model.outputs}
+        names = [o.name for o in self.model.outputs]
+        for k in range(len(t)):
+            x = states[: self.n, k]
+            z = self.solve_z(t[k], x) if self.zs else ()
+            values = self._outputs(t[k], *x, *z)
+            for name, v in zip(names, np.atleast_1d(values)):
+                result[name][k] = float(v)
+        return result
+
+
+def reference_tolerances(model: EquationModel) -> tuple[float, float]:
+    """Return the reference's (rtol, atol): 100 times tighter than the experiment's."""
+    exp = model.experiment
+    return max(exp.rtol / 100.0, 1e-13), max(exp.atol / 100.0, 1e-16)
+
+
+def simulate(numeric: NumericModel, grid: np.ndarray, cuts: list[float], rtol: float,
+             atol: float, method: str = "LSODA") -> np.ndarray:
+    """Integrate piecewise between ``cuts``; return the states on ``grid`` (n x len(grid))."""
+    edges = [grid[0]] + [c for c in cuts if grid[0] < c < grid[-1]] + [grid[-1]]
+    x = numeric.x0.copy()
+    out = np.empty((len(x), len(grid)))
+    if len(x) == 0:
+        return out
+    for k in range(len(edges) - 1):
+        a, b = edges[k], edges[k + 1]
+        last = k == len(edges) - 2
+        mask = (grid >= a) & ((grid <= b) if last else (grid < b))
+        pts = grid[mask]
+        t_eval = np.unique(np.concatenate([pts, [b]]))
+        if b <= a:
+            continue
+        jac = numeric.jacobian if numeric._jac is not None else None
+        kwargs = {"jac": jac} if jac is not None and method in ("LSODA", "BDF", "Radau") else {}
+        sol = solve_ivp(numeric.rates, (a, b), x, method=method, t_eval=t_eval, rtol=rtol,
+                        atol=atol, **kwargs)
+        if sol.status < 0:
+            raise RuntimeError(f"the reference solver failed on [{a}, {b}]: {sol.message}")
+        idx = np.searchsorted(sol.t, pts)
+        out[:, mask] = sol.y[:, idx]
+        x = sol.y[:, -1]
+    return out
+
+
+def reference(model: EquationModel, values: dict[str, float] | None = None,
+              with_energy: bool = True) -> Trajectory:
+    """Return the reference trajectories of ``model`` on its experiment grid."""
+    t0 = time.perf_counter()
+    energy = model.energy if with_energy else None
+    extra = [energy.supplied - energy.dissipated] if energy is not None else []
+    numeric = NumericModel(model, values, extra)
+    grid = model.experiment.grid()
+    cuts = breakpoints(model, values)
+    rtol, atol = reference_tolerances(model)
+    states = simulate(numeric, grid, cuts, rtol, atol)
+    outputs = numeric.outputs(grid, states)
+    info = {"method": "scipy solve_ivp LSODA, restarted at every breakpoint",
+            "rtol": rtol, "atol": atol, "points": len(grid), "breakpoints": cuts,
+            "seconds": round(time.perf_counter() - t0, 3)}
+    traj = Trajectory(grid, outputs, states, info)
+    if energy is not None:
+        traj.info["energy"] = _energy_balance(model, values, states, numeric)
+    return traj
+
+
+def _energy_balance(model, values, states, numeric) -> dict:
+    subs = parameter_substitution(model, values)
+    stored = model.energy.stored.xreplace(subs)
+    inputs = {u.symbol: u.value.xreplace(subs) for u in model.inputs}
+    stored = stored.xreplace(inputs)
+    fn = _lambdify([TIME] + numeric.xs, stored)
+    grid = model.experiment.grid()
+    h0 = float(fn(grid[0], *states[: numeric.n, 0]))
+    h1 = float(fn(grid[-1], *states[: numeric.n, -1]))
+    supplied_net = float(states[numeric.n, -1])
+    return {"stored_change": h1 - h0, "net_supplied": supplied_net,
+            "scale": max(abs(h1 - h0), abs(supplied_net), abs(h0), abs(h1), 1e-300)}

@@ -1,0 +1,218 @@
+"""The round-trip verifier: emit every target, run it for real, compare with a reference."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from converters import ir
+from converters.analysis import analyze_full
+from converters.analysis.model import EquationModel
+from converters.errors import BgError, ToolMissing
+from converters.verify import runners
+from converters.verify.compare import DEFAULT_ATOL, DEFAULT_RTOL, compare_output, resample
+from converters.verify.reference import NumericModel, Trajectory, reference, simulate
+from converters.verify.result import CrossCheck, TargetResult, VerifyReport
+
+#: Every target the verifier knows, in the order it runs them.
+ALL_TARGETS = ("python", "matlab", "octave", "modelica", "modelica-equations", "fmu")
+_TOOLS = {"python": "python", "matlab": "octave-cli", "octave": "octave-cli",
+          "modelica": "rumoca", "modelica-equations": "rumoca", "fmu": "fmpy"}
+
+
+def verify(graph: ir.BondGraph, targets: list[str] | tuple[str, ...] | None = None,
+           rtol: float | None = None, atol: float | None = None,
+           workdir: str | Path | None = None, plot_dir: str | Path | None = None,
+           patch=None) -> VerifyReport:
+    """Verify ``graph`` on ``targets`` (all by default) and return the report.
+
+    Parameters
+    ----------
+    graph : BondGraph
+        The model, as read from its file.
+    targets : sequence of str, optional
+        Target names; see :data:`ALL_TARGETS`.
+    rtol, atol : float, optional
+        Comparison tolerances (see :mod:`converters.verify.compare`).
+    workdir : path, optional
+        Where to emit and run the targets; a temporary directory by default.
+    plot_dir : path, optional
+        Write PNG figures of every output and its errors there.
+    patch : callable, optional
+        ``patch(target, files) -> files``, applied to emitted files before
+        they run (tests use it to plant faults).
+
+    Raises
+    ------
+    BgError
+        When the model itself is bad input (it cannot be analysed).
+    """
+    targets = list(ALL_TARGETS if targets is None else targets)
+    for t in targets:
+        if t not in ALL_TARGETS:
+            raise BgError(f"unknown target {t!r} for verify; known: {', '.join(ALL_TARGETS)}")
+    rtol = DEFAULT_RTOL if rtol is None else rtol
+    atol = DEFAULT_ATOL if atol is None else atol
+    analysis = analyze_full(graph)
+    model = analysis.model
+    ref = reference(model)
+    report = VerifyReport(model.name, graph.source, dict(ref.info), rtol, atol)
+    report.checks.extend(_cross_checks(model, ref, rtol))
+    with tempfile.TemporaryDirectory(prefix="bgconvert-verify-") as tmp:
+        base = Path(workdir) if workdir is not None else Path(tmp)
+        results = _run_targets(graph, model, targets, base, patch)
+    for target in targets:
+        result = results[target]
+        report.targets.append(_judge(target, result, model, ref, rtol, atol))
+    if plot_dir is not None:
+        from converters.verify.plots import plot_report
+
+        plot_report(Path(plot_dir), model, ref, results, report)
+    return report
+
+
+def _emit(target: str, graph: ir.BondGraph, model: EquationModel) -> dict[str, str | bytes]:
+    from converters.formats import emit_target
+
+    return emit_target(target, graph, model)
+
+
+def _run_targets(graph, model, targets, base: Path, patch) -> dict[str, runners.RunResult]:
+    results: dict[str, runners.RunResult] = {}
+    emitted: dict[str, dict] = {}
+    for target in targets:
+        t0 = time.perf_counter()
+        try:
+            files = _emit(target, graph, model)
+            if patch is not None:
+                files = patch(target, files)
+            emitted[target] = files
+        except BgError as exc:
+            results[target] = runners.RunResult(None, {}, _TOOLS[target], None,
+                                                time.perf_counter() - t0, f"emit failed: {exc}")
+        except ToolMissing as exc:
+            results[target] = runners.RunResult(None, {}, _TOOLS[target], None, 0.0, str(exc))
+        except Exception as exc:  # an emitter bug is a failed target, reported with its cause
+            results[target] = runners.RunResult(None, {}, _TOOLS[target], None,
+                                                time.perf_counter() - t0,
+                                                "emit failed: " + _short_trace(exc))
+    octave_jobs = {t: emitted[t] for t in ("matlab", "octave") if t in emitted}
+    if octave_jobs:
+        try:
+            results.update(runners.run_octave(octave_jobs, base / "octave", model))
+        except ToolMissing as exc:
+            for t in octave_jobs:
+                results[t] = runners.RunResult(None, {}, "octave-cli", None, 0.0, str(exc))
+    for target, files in emitted.items():
+        if target in octave_jobs:
+            continue
+        run = {"python": runners.run_python, "modelica": runners.run_modelica,
+               "modelica-equations": runners.run_modelica, "fmu": runners.run_fmu}[target]
+        try:
+            results[target] = run(files, base / target, model)
+        except ToolMissing as exc:
+            results[target] = runners.RunResult(None, {}, _TOOLS[target], None, 0.0, str(exc))
+        except Exception as exc:
+            results[target] = runners.RunResult(None, {}, _TOOLS[target], None, 0.0,
+                                                _short_trace(exc))
+    return results
+
+
+def _short_trace(exc: BaseException) -> str:
+    lines = traceback.format_exception_only(type(exc), exc)
+    return "".join(lines).strip()[-2000:]
+
+
+def _judge(target, result: runners.RunResult, model, ref: Trajectory, rtol, atol):
+    tr = TargetResult(target, "error", tool=result.tool, tool_version=result.version,
+                      seconds=result.seconds, error=result.error)
+    if result.error is not None or result.time is None:
+        return tr
+    cuts = ref.info.get("breakpoints", [])
+    worst = 0.0
+    for out in model.outputs:
+        got = result.outputs.get(out.name)
+        if got is None:
+            tr.error = f"the target did not produce output {out.name!r}"
+            return tr
+        y = resample(result.time, got, ref.time)
+        err = compare_output(out.name, ref.time, ref.outputs[out.name], y, cuts, rtol, atol)
+        tr.outputs.append(err)
+        worst = max(worst, err.normalized_error)
+    tr.max_error = worst
+    tr.status = "pass" if all(o.passed for o in tr.outputs) else "fail"
+    if tr.status == "fail":
+        bad = [o.name for o in tr.outputs if not o.passed]
+        tr.error = "outputs off the reference: " + ", ".join(bad)
+    return tr
+
+
+def _cross_checks(model: EquationModel, ref: Trajectory, rtol: float) -> list[CrossCheck]:
+    from converters.analysis.statespace import state_space
+
+    checks = []
+    ss = state_space(model)
+    if ss is None:
+        checks.append(CrossCheck("state_space", "skipped", None, "the model is not linear"))
+    else:
+        checks.append(_state_space_check(model, ss, ref, rtol))
+    energy = ref.info.get("energy")
+    if energy is None:
+        checks.append(CrossCheck("energy_balance", "skipped", None,
+                                 "storage with laws or fields: no closed-form stored energy"))
+    else:
+        diff = abs(energy["stored_change"] - energy["net_supplied"]) / energy["scale"]
+        checks.append(CrossCheck(
+            "energy_balance", "pass" if diff <= 1e-5 else "fail", diff,
+            f"change of stored energy {energy['stored_change']:.6g} vs supplied minus "
+            f"dissipated {energy['net_supplied']:.6g}"))
+    return checks
+
+
+def _state_space_check(model, ss, ref: Trajectory, rtol: float) -> CrossCheck:
+    """Simulate dx/dt = A x + B u(t), y = C x + D u with the reference solver."""
+    import sympy
+
+    from converters.analysis.api import breakpoints, parameter_substitution
+    from converters.analysis.model import TIME
+
+    A, B, C, D = ss.numeric(model, sparse=False)
+    subs = parameter_substitution(model)
+    u_fns = [sympy.lambdify([TIME], u.value.xreplace(subs), modules="numpy", dummify=True)
+             for u in model.inputs]
+
+    def u_of(t):
+        return np.array([float(f(t)) for f in u_fns], dtype=float)
+
+    class Linear(NumericModel):
+        def __init__(self):
+            self.n = A.shape[0]
+            self.extra = 0
+            self._jac = True
+            self.zs = []
+            self.x0 = ref.states[: self.n, 0].copy() if self.n else np.zeros(0)
+
+        def rates(self, t, x):
+            return A @ x + (B @ u_of(t) if B.size else 0.0)
+
+        def jacobian(self, t, x):
+            return A
+
+    lin = Linear()
+    from converters.verify.reference import reference_tolerances
+
+    r, a = reference_tolerances(model)
+    states = simulate(lin, ref.time, breakpoints(model), r, a) if lin.n else \
+        np.zeros((0, len(ref.time)))
+    worst = 0.0
+    for i, out in enumerate(model.outputs):
+        y = np.array([(C[i] @ states[:, k] if lin.n else 0.0)
+                      + (D[i] @ u_of(t) if D.size else 0.0) for k, t in enumerate(ref.time)])
+        err = compare_output(out.name, ref.time, ref.outputs[out.name], y, [], rtol, 0.0)
+        worst = max(worst, err.normalized_error)
+    return CrossCheck("state_space", "pass" if worst <= max(rtol, 1e-6) else "fail", worst,
+                      "A, B, C, D simulation against the nonlinear right-hand side")
