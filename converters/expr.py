@@ -39,7 +39,7 @@ KEYWORDS = ("and", "or", "not")
 CONSTANTS = ("t", "s", "pi")
 
 MAX_LENGTH = 100_000
-MAX_DEPTH = 200
+MAX_DEPTH = 64  # each level costs about 9 Python frames of the recursive parser
 
 _RESERVED_PATTERN = re.compile(r"[efpq][0-9]+\Z")
 NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")

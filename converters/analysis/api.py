@@ -9,7 +9,7 @@ import sympy
 
 from converters import ir
 from converters.analysis.causality import Causality, assign_causality
-from converters.analysis.equations import Derivation, derive, input_rate_symbols
+from converters.analysis.equations import Derivation, derive, input_rate_symbols, run_deep
 from converters.analysis.flatten import FlatGraph, input_symbol
 from converters.analysis.flatten import flatten as _flatten
 from converters.analysis.model import (
@@ -39,7 +39,7 @@ class Analysis:
 
 def flatten(graph: ir.BondGraph) -> FlatGraph:
     """Flatten sub-model instances of ``graph`` (see :mod:`converters.analysis.flatten`)."""
-    return _flatten(graph)
+    return run_deep(_flatten, graph)
 
 
 def analyze(graph: ir.BondGraph) -> EquationModel:
@@ -56,6 +56,10 @@ def analyze(graph: ir.BondGraph) -> EquationModel:
 
 def analyze_full(graph: ir.BondGraph) -> Analysis:
     """Run the whole pipeline and keep its intermediate results."""
+    return run_deep(_analyze_full, graph)
+
+
+def _analyze_full(graph: ir.BondGraph) -> Analysis:
     flat = _flatten(graph)
     caus = assign_causality(flat)
     deriv = derive(flat, caus)

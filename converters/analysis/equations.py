@@ -388,16 +388,24 @@ def _solve_for(residual: sympy.Expr, sym: sympy.Symbol, el: FlatElement, text: s
 
 def derive(flat: FlatGraph, caus: Causality) -> Derivation:
     """Derive rates, outputs and algebraic equations of ``flat`` under ``caus``."""
-    result: list[Derivation] = []
+    return run_deep(_derive, flat, caus)
+
+
+def run_deep(fn, *args):
+    """Call ``fn(*args)`` on a thread with a large stack and recursion limit.
+
+    Graph walks and expression conversion recurse as deep as the model is
+    long; a big stack keeps them linear without rewriting them as loops.
+    """
+    result: list = []
     error: list[BaseException] = []
 
     def run():
         try:
-            result.append(_derive(flat, caus))
+            result.append(fn(*args))
         except BaseException as exc:  # re-raised in the caller's thread
             error.append(exc)
 
-    # Deep graphs recurse deeply; a big stack keeps that off the hot path.
     old_limit = sys.getrecursionlimit()
     sys.setrecursionlimit(max(old_limit, 1_000_000))
     old_size = threading.stack_size()

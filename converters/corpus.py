@@ -1,0 +1,298 @@
+"""Finding corpus models and running the check stages on one of them.
+
+A model is a ``*.xml`` or ``*.json`` bond-graph file (see
+:func:`is_bondgraph`); the ``expected.json`` beside it, when there is one,
+is its sidecar (:mod:`converters.sidecar`).  The stages are looked up by
+name in :data:`STAGES` and the verifier by a dotted path, so that a run can
+be described by picklable :class:`CheckOptions` and sent to a worker
+process, and so that a stage can be swapped without touching the runner.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import tempfile
+import time
+import traceback
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from converters.errors import BgError
+from converters.sidecar import SIDECAR_NAME, SidecarError, read_sidecar, tolerances
+
+MODEL_SUFFIXES = (".xml", ".json")
+DEFAULT_STAGES = ("validate", "analyze", "sidecar", "verify")
+DEFAULT_VERIFIER = "converters.verify.verifier:verify"
+_SNIFF_BYTES = 4096
+_SKIP_DIRS = {"__pycache__", "node_modules"}
+
+
+# ---------------------------------------------------------------- discovery
+
+
+def is_bondgraph(path: str | os.PathLike) -> bool:
+    """Tell whether a ``.xml``/``.json`` file is meant to be a bond graph.
+
+    A file that parses is one when its XML root element is ``bondgraph`` or
+    its JSON object has a ``bondgraph`` key.  A file that does not parse is
+    one when its first 4 KB mention ``<bondgraph`` or ``"bondgraph"``: a
+    broken model must be reported, while somebody else's broken JSON is
+    left to other hooks.
+    """
+    from converters.io import MAX_BYTES
+
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_BYTES + 1)
+    except OSError:
+        return False
+    head = data[:_SNIFF_BYTES]
+    marked = b"<bondgraph" in head or b'"bondgraph"' in head
+    if len(data) > MAX_BYTES:
+        return marked  # too big to parse here; load() will refuse it with a message
+    if str(path).lower().endswith(".json"):
+        try:
+            doc = json.loads(data.decode("utf-8-sig"))
+        except (UnicodeError, ValueError, RecursionError):
+            return marked
+        return isinstance(doc, dict) and "bondgraph" in doc
+    return _xml_root_is_bondgraph(data, marked)
+
+
+def _xml_root_is_bondgraph(data: bytes, marked: bool) -> bool:
+    import io
+
+    from lxml import etree
+
+    try:
+        # Only the root's start tag is read; entities and the network stay off.
+        for _, element in etree.iterparse(io.BytesIO(data), events=("start",),
+                                          resolve_entities=False, no_network=True,
+                                          load_dtd=False):
+            return etree.QName(element).localname == "bondgraph"
+    except etree.XMLSyntaxError:
+        return marked
+    return marked
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """One model to check: its file (None for a sidecar without model) and sidecar."""
+
+    name: str
+    path: str | None
+    sidecar: str | None
+
+
+def discover(root: str | os.PathLike) -> list[ModelSpec]:
+    """Return every model under ``root``, in a stable order.
+
+    Raises
+    ------
+    OSError
+        When ``root`` is not a readable directory.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise NotADirectoryError(f"{root}: not a directory")
+    os.listdir(root)  # raises PermissionError early, with the path
+    specs = []
+    for folder, names in _walk(root):
+        models = [n for n in names if n.lower().endswith(MODEL_SUFFIXES) and n != SIDECAR_NAME
+                  and is_bondgraph(folder / n)]
+        sidecar = str(folder / SIDECAR_NAME) if SIDECAR_NAME in names else None
+        rel = folder.relative_to(root).as_posix()
+        if not models and sidecar:
+            specs.append(ModelSpec(rel if rel != "." else root.name, None, sidecar))
+        for n in models:
+            if len(models) == 1 and rel != ".":
+                name = rel
+            else:
+                name = n if rel == "." else f"{rel}/{n}"
+            specs.append(ModelSpec(name, str(folder / n), sidecar))
+    return specs
+
+
+def _walk(root: Path) -> Iterator[tuple[Path, list[str]]]:
+    for folder, dirs, files in os.walk(root):
+        dirs[:] = sorted(d for d in dirs if not d.startswith(".") and d not in _SKIP_DIRS)
+        yield Path(folder), sorted(files)
+
+
+# ---------------------------------------------------------------- results
+
+
+@dataclass
+class StageResult:
+    """The outcome of one stage: ``pass``, ``fail`` or ``skipped``."""
+
+    name: str
+    status: str
+    faults: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+    note: str = ""
+
+
+@dataclass
+class ModelResult:
+    """Everything the check found for one model (plain data, so it pickles)."""
+
+    name: str
+    path: str | None
+    stages: list[StageResult] = field(default_factory=list)
+    states: int | None = None
+    targets: dict[str, str] = field(default_factory=dict)  # target -> status
+    notes: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        """True when no stage failed."""
+        return all(s.status != "fail" for s in self.stages)
+
+    @property
+    def failed_stage(self) -> StageResult | None:
+        """Return the first failing stage, if any."""
+        return next((s for s in self.stages if s.status == "fail"), None)
+
+    @property
+    def first_fault(self) -> str | None:
+        """Return ``stage: fault`` for the first fault, if any."""
+        stage = self.failed_stage
+        return f"{stage.name}: {stage.faults[0]}" if stage else None
+
+
+@dataclass(frozen=True)
+class CheckOptions:
+    """How to check each model; picklable, so it can go to a worker process."""
+
+    stages: tuple[str, ...] = DEFAULT_STAGES
+    targets: tuple[str, ...] | None = None  # None: the verifier's default (all)
+    verifier: str = DEFAULT_VERIFIER
+
+
+# ---------------------------------------------------------------- stages
+
+
+class Skip(Exception):
+    """A stage has nothing to do; the message says why."""
+
+
+@dataclass
+class Context:
+    """What the stages of one model hand to each other."""
+
+    spec: ModelSpec
+    options: CheckOptions
+    result: ModelResult
+    sidecar: dict | None = None
+    graph: object | None = None  # BondGraph
+    analysis: object | None = None  # converters.analysis.Analysis
+
+
+def stage_validate(ctx: Context) -> list[str]:
+    """Read the model: schema and semantic checks."""
+    from converters.cli import load
+
+    if ctx.spec.sidecar:
+        try:
+            ctx.sidecar = read_sidecar(Path(ctx.spec.sidecar))
+        except SidecarError as exc:
+            return [str(exc)]
+    if ctx.spec.path is None:
+        return [f"{ctx.spec.sidecar}: a sidecar without a bond-graph model beside it"]
+    ctx.graph = load(ctx.spec.path)
+    return []
+
+
+def stage_analyze(ctx: Context) -> list[str]:
+    """Assign causality and derive the state equations."""
+    from converters.analysis import analyze_full
+
+    ctx.analysis = analyze_full(ctx.graph)
+    ctx.result.states = len(ctx.analysis.model.states)
+    return []
+
+
+def stage_sidecar(ctx: Context) -> list[str]:
+    """Compare the analysis with the sidecar's expectations."""
+    from converters.sidecar import compare
+
+    if ctx.sidecar is None:
+        raise Skip(f"no {SIDECAR_NAME}: nothing to compare")
+    return compare(ctx.analysis.model, ctx.sidecar)
+
+
+def stage_verify(ctx: Context) -> list[str]:
+    """Emit and run every target and compare it with the reference simulation."""
+    module, _, name = ctx.options.verifier.partition(":")
+    verify = getattr(importlib.import_module(module), name)
+    rtol, atol = tolerances(ctx.sidecar)
+    targets = list(ctx.options.targets) if ctx.options.targets is not None else None
+    with tempfile.TemporaryDirectory(prefix="bgcheck-") as work:
+        report = verify(ctx.graph, targets=targets, rtol=rtol, atol=atol, workdir=work)
+    ctx.result.targets = {t.target: t.status for t in report.targets}
+    faults = [_target_fault(t, report.rtol, report.atol)
+              for t in report.targets if t.status != "pass"]
+    faults += [f"cross-check {c.name}: {c.detail or 'failed'}"
+               for c in report.checks if c.status == "fail"]
+    if not report.targets:
+        faults.append("the verifier ran no target")
+    return faults
+
+
+def _target_fault(target, rtol: float, atol: float) -> str:
+    text = f"target {target.target}: {target.status}"
+    worst = max((o for o in target.outputs if not o.passed),
+                key=lambda o: o.normalized_error, default=None)
+    if worst is not None:
+        text += (f", output {worst.name} off by {worst.normalized_error:.3g} of its scale "
+                 f"(rtol {rtol:g}, atol {atol:g})")
+    if target.error:
+        text += ": " + " ".join(target.error.strip().splitlines()[:1])
+    return text
+
+
+#: Stage name -> function; a stage returns its faults, raises BgError or Skip.
+STAGES: dict[str, Callable[[Context], list[str]]] = {
+    "validate": stage_validate,
+    "analyze": stage_analyze,
+    "sidecar": stage_sidecar,
+    "verify": stage_verify,
+}
+
+
+def run_model(spec: ModelSpec, options: CheckOptions = CheckOptions()) -> ModelResult:
+    """Run the stages of ``options`` on one model; later stages are skipped after a fault."""
+    start = time.perf_counter()
+    result = ModelResult(spec.name, spec.path)
+    if spec.sidecar is None and spec.path is not None:
+        result.notes.append(f"no {SIDECAR_NAME}: validated, analysed and verified only")
+    ctx = Context(spec, options, result)
+    failed = None
+    for name in options.stages:
+        if failed is not None:
+            result.stages.append(StageResult(name, "skipped", note=f"{failed} failed"))
+            continue
+        t0 = time.perf_counter()
+        stage = StageResult(name, "pass")
+        try:
+            stage.faults = list(STAGES[name](ctx))
+        except Skip as exc:
+            stage.status, stage.note = "skipped", str(exc)
+        except BgError as exc:
+            stage.faults = [str(p).replace("\n", " ") for p in exc.problems] or [str(exc)]
+        except Exception as exc:  # a crash in one model must not stop the whole corpus
+            where = traceback.extract_tb(exc.__traceback__)[-1]
+            stage.faults = [f"internal error {type(exc).__name__}: {exc} "
+                            f"(at {Path(where.filename).name}:{where.lineno})"]
+        if stage.faults:
+            stage.status = "fail"
+            failed = name
+        stage.seconds = time.perf_counter() - t0
+        result.stages.append(stage)
+    result.seconds = time.perf_counter() - start
+    return result

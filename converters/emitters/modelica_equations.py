@@ -1,0 +1,103 @@
+"""Target ``modelica-equations``: the analysis result as one flat Modelica model.
+
+The model holds the parameters, the states with their start values,
+``der(x) = f`` for every state, ``0 = g`` for the algebraic unknowns the
+analysis kept, the inputs' time courses and the declared outputs.
+"""
+
+from __future__ import annotations
+
+from converters.analysis.model import EquationModel
+from converters.emitters.modelica_common import (
+    describe,
+    experiment_annotation,
+    header,
+    modifiers,
+    new_names,
+    unit_attr,
+)
+from converters.printing.modelica import ModelicaCodePrinter
+from converters.printing.naming import modelica_string
+
+TARGET = "modelica-equations"
+
+
+def emit(model: EquationModel, *, source: str | None = None) -> dict[str, str]:
+    """Return ``{"<name>.mo": text}``: the flat Modelica model of ``model``.
+
+    Parameters
+    ----------
+    model : EquationModel
+        The analysis result.
+    source : str, optional
+        The input file name shown in the header (defaults to ``model.source``).
+    """
+    src = source or model.source
+    names, cls = new_names(model.name)
+    symbols = {}
+    for p in model.parameters:
+        symbols[p.symbol] = names.add(p.name, "param")
+    for u in model.inputs:
+        symbols[u.symbol] = names.add(u.name, "input")
+    for x in model.states:
+        symbols[x.symbol] = names.add(x.name, "state")
+    for z in model.algebraics:
+        symbols[z.symbol] = names.add(z.name, "alg")
+    outs = [names.add(y.name, "output") for y in model.outputs]
+    pr = ModelicaCodePrinter({"symbols": symbols})
+    code = pr.doprint
+
+    decl: list[str] = []
+    eqs: list[str] = []
+    if model.parameters:
+        decl.append("  // Parameters")
+    for p in model.parameters:
+        ident = symbols[p.symbol]
+        value = code(p.expr)
+        decl.append(f"  parameter Real {ident}{modifiers(unit_attr(p.unit))} = {value}"
+                    f"{describe(p.description, p.name, ident)};")
+    if model.inputs:
+        decl.append("  // Inputs: the time courses of the sources")
+    for u in model.inputs:
+        ident = symbols[u.symbol]
+        decl.append(f"  Real {ident}{describe(u.description or f'{u.kind} {u.name}', u.name, ident)};")
+        eqs.append(f"  {ident} = {code(u.value)};")
+    if model.states:
+        decl.append("  // States")
+    for x, rhs in zip(model.states, model.derivatives, strict=True):
+        ident = symbols[x.symbol]
+        start = code(x.initial)
+        text = x.description or _state_text(x)
+        decl.append(f"  Real {ident}(start = {start}, fixed = true){describe(text, x.name, ident)};")
+        eqs.append(f"  der({ident}) = {code(rhs)};")
+    if model.algebraics:
+        decl.append("  // Algebraic unknowns, held by the implicit equations 0 = g")
+    for z in model.algebraics:
+        ident = symbols[z.symbol]
+        text = f"algebraic unknown ({z.origin}{': ' + ' '.join(z.elements) if z.elements else ''})"
+        decl.append(f"  Real {ident}(start = {code(z.guess)}){describe(text, z.name, ident)};")
+        eqs.append(f"  0 = {code(z.residual)};")
+    if model.outputs:
+        decl.append("  // Outputs")
+    for y, ident in zip(model.outputs, outs, strict=True):
+        decl.append(f"  output Real {ident}{modifiers(unit_attr(y.unit))}"
+                    f"{describe(y.description, y.name, ident)};")
+        eqs.append(f"  {ident} = {code(y.expr)};")
+
+    desc = f' "{modelica_string(model.description)}"' if model.description else ""
+    parts = [
+        header(TARGET, src, model.description),
+        f"model {cls}{desc}",
+        *decl,
+        "equation",
+        *eqs,
+        experiment_annotation(model.experiment),
+        f"end {cls};",
+        "",
+    ]
+    return {f"{cls}.mo": "\n".join(parts)}
+
+
+def _state_text(x) -> str:
+    where = f" of {x.element}" if x.element else ""
+    return f"state {x.name} ({x.kind}{where})"

@@ -1,0 +1,142 @@
+"""Emit-time structure shared by the Python, MATLAB and Octave emitters.
+
+Everything here is target-neutral sympy: the sparsity and entries of the
+Jacobians, whether the model is linear (and its A, B, C, D entries), and the
+CSV header.  Each emitter prints these pieces with its own printer, so the
+three targets compute the same quantities with the same formulas.
+
+Breakpoint semantics, identical in every target: the run is split at the
+sorted breakpoints inside (start, stop); on the segment [a, b] the solver
+sees the right-hand side at ``min(max(t, a + d), b - d)`` with
+``d = min(1e-9*max(1, |a|, |b|), (b - a)/4)``, i.e. the value that holds
+*inside* the segment, so a step switching at ``t0`` is 0 on the segment that
+ends at ``t0`` and 1 on the next one.  Outputs are evaluated at the true grid
+instant, so a step is 1 at ``t0`` itself (right-continuous).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+
+import sympy
+
+from ..analysis.model import TIME, EquationModel
+
+#: Above this many states the targets use sparse matrices and a BDF method.
+LARGE = 200
+#: A model is called stiff when max|Re(eig(J))| * (stop - start) exceeds this.
+STIFF_RATIO = 1e3
+
+Entry = tuple[int, int, sympy.Expr]
+
+
+@dataclass
+class Structure:
+    """Symbols, Jacobian entries and linear form of an :class:`EquationModel`."""
+
+    model: EquationModel
+    x: list[sympy.Symbol]
+    u: list[sympy.Symbol]
+    z: list[sympy.Symbol]
+    p: list[sympy.Symbol]
+    fx: list[Entry] = field(default_factory=list)  # d derivatives / d x
+    fz: list[Entry] = field(default_factory=list)  # d derivatives / d z
+    gx: list[Entry] = field(default_factory=list)  # d residuals / d x
+    gz: list[Entry] = field(default_factory=list)  # d residuals / d z
+    linear: bool = False
+    a: list[Entry] = field(default_factory=list)
+    b: list[Entry] = field(default_factory=list)
+    c: list[Entry] = field(default_factory=list)
+    d: list[Entry] = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        """Number of states."""
+        return len(self.x)
+
+    @property
+    def large(self) -> bool:
+        """True when matrices are emitted sparse."""
+        return self.n > LARGE
+
+
+def _clean(expr):
+    # Derivatives of floor/ceiling/Mod stay unevaluated in sympy; they are 0
+    # (floor, ceiling) or the derivative of the first argument (Mod) almost everywhere.
+    if not expr.has(sympy.Derivative):
+        return expr
+
+    def fix(d):
+        inner = d.expr
+        if isinstance(inner, sympy.Mod):
+            return sympy.diff(inner.args[0], *d.variables)
+        return sympy.Integer(0)
+
+    return expr.replace(lambda e: isinstance(e, sympy.Derivative), fix)
+
+
+def _entries(exprs, syms) -> list[Entry]:
+    index = {s: j for j, s in enumerate(syms)}
+    out: list[Entry] = []
+    for i, e in enumerate(exprs):
+        hit = sorted(index[s] for s in e.free_symbols if s in index)
+        for j in hit:
+            d = _clean(sympy.diff(e, syms[j]))
+            if d != 0:
+                out.append((i, j, d))
+    return out
+
+
+def _is_constant(entries, moving) -> bool:
+    return all(not (e.free_symbols & moving) for _, _, e in entries)
+
+
+def structure(model: EquationModel) -> Structure:
+    """Return the Jacobian entries and linear form of ``model``."""
+    s = Structure(
+        model=model,
+        x=[st.symbol for st in model.states],
+        u=[i.symbol for i in model.inputs],
+        z=[a.symbol for a in model.algebraics],
+        p=[q.symbol for q in model.parameters],
+    )
+    f = list(model.derivatives)
+    s.fx = _entries(f, s.x)
+    if s.z:
+        g = [a.residual for a in model.algebraics]
+        s.fz = _entries(f, s.z)
+        s.gx = _entries(g, s.x)
+        s.gz = _entries(g, s.z)
+        return s
+    moving = set(s.x) | set(s.u) | {TIME}
+    if not _is_constant(s.fx, moving):
+        return s
+    b = _entries(f, s.u)
+    y = [o.expr for o in model.outputs]
+    c = _entries(y, s.x)
+    d = _entries(y, s.u)
+    if not (_is_constant(b, moving) and _is_constant(c, moving) and _is_constant(d, moving)):
+        return s
+    zero = {v: 0 for v in s.x + s.u}
+    if any(e.xreplace(zero) != 0 for e in f + y):
+        return s  # affine offset or explicit time dependence: not x' = Ax + Bu
+    s.linear = True
+    s.a, s.b, s.c, s.d = s.fx, b, c, d
+    return s
+
+
+def csv_header(model: EquationModel) -> str:
+    """Return the CSV header line ``time,<outputs>`` (names quoted as CSV needs)."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="").writerow(["time"] + [o.name for o in model.outputs])
+    return buf.getvalue()
+
+
+def source_name(model: EquationModel, source: str | None) -> str:
+    """Return the source file name shown in headers (no directories: output is reproducible)."""
+    import os
+
+    src = source or model.source or f"{model.name}"
+    return os.path.basename(src)

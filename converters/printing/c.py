@@ -1,0 +1,123 @@
+"""A C99 printer whose symbols are slots of the generated code's arrays.
+
+The FMU's C code never declares an identifier taken from the model file:
+every parameter, state, input and algebraic unknown lives in an array
+(``p[3]``, ``x[0]``...), so :class:`StoragePrinter` is given that map and
+refuses any symbol outside it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import sympy
+from sympy.printing.c import C99CodePrinter
+
+#: Integers beyond this are printed as double literals (an ``int`` literal would overflow).
+_INT_LIMIT = 2**31 - 1
+
+#: Fallback definitions of the macros sympy's C printer uses (``-std=c99`` hides them).
+MATH_MACROS = "\n".join(
+    f"#ifndef {name}\n#define {name} {value!r}\n#endif"
+    for name, value in (
+        ("M_E", 2.718281828459045), ("M_LOG2E", 1.4426950408889634),
+        ("M_LOG10E", 0.4342944819032518), ("M_LN2", 0.6931471805599453),
+        ("M_LN10", 2.302585092994046), ("M_PI", 3.141592653589793),
+        ("M_PI_2", 1.5707963267948966), ("M_PI_4", 0.7853981633974483),
+        ("M_1_PI", 0.3183098861837907), ("M_2_PI", 0.6366197723675814),
+        ("M_2_SQRTPI", 1.1283791670955126), ("M_SQRT2", 1.4142135623730951),
+        ("M_SQRT1_2", 0.7071067811865476),
+    )
+)
+
+
+class StoragePrinter(C99CodePrinter):
+    """Print sympy expressions as C99, with symbols mapped to array slots.
+
+    Parameters
+    ----------
+    symbols : Mapping[sympy.Symbol, str]
+        The C lvalue of every symbol that may appear, e.g. ``{R: "p[0]"}``.
+    frozen : Mapping[sympy.Basic, str], optional
+        Relations printed as a stored truth value instead of being evaluated
+        (time relations that only switch at events, e.g. ``{t >= 1: "rel[0]"}``).
+    settings : dict, optional
+        Passed on to :class:`sympy.printing.c.C99CodePrinter`.
+
+    Notes
+    -----
+    ``Mod`` is printed as ``bg_mod`` (sympy's floored modulo, not C's
+    truncating ``fmod``); the runtime defines it.
+    """
+
+    printmethod = "_bgccode"
+
+    def __init__(self, symbols: Mapping[sympy.Symbol, str],
+                 frozen: Mapping[sympy.Basic, str] | None = None, settings: dict | None = None):
+        super().__init__(settings or {})
+        self.symbols = symbols
+        self.frozen = frozen or {}
+
+    def _print_Symbol(self, expr):
+        try:
+            return self.symbols[expr]
+        except KeyError:
+            raise ValueError(f"symbol {expr.name!r} has no storage in the generated C") from None
+
+    _print_Dummy = _print_Symbol
+
+    def _print_Relational(self, expr):
+        slot = self.frozen.get(expr)
+        if slot is not None:
+            return slot
+        return super()._print_Relational(expr)
+
+    def _print_Integer(self, expr):
+        if abs(int(expr)) > _INT_LIMIT:
+            return f"{int(expr)}.0"
+        return super()._print_Integer(expr)
+
+    def _print_Mod(self, expr):
+        num, den = expr.args
+        return f"bg_mod({self._print(num)}, {self._print(den)})"
+
+    def _print_Piecewise(self, expr):
+        # One line, with NAN where no branch holds (sympy's printer refuses that case).
+        out = "NAN"
+        for value, cond in reversed(expr.args):
+            if cond == sympy.true:
+                out = self._print(value)
+            else:
+                out = f"(({self._print(cond)}) ? ({self._print(value)}) : ({out}))"
+        return out
+
+    def _print_ITE(self, expr):
+        cond, a, b = expr.args
+        return f"(({self._print(cond)}) ? ({self._print(a)}) : ({self._print(b)}))"
+
+    def _print_BooleanTrue(self, expr):
+        return "1"
+
+    def _print_BooleanFalse(self, expr):
+        return "0"
+
+    def _print_Not(self, expr):
+        return f"!({self._print(expr.args[0])})"
+
+    def _print_sign(self, expr):
+        arg = self._print(expr.args[0])
+        return f"((double)(({arg}) > 0) - (double)(({arg}) < 0))"
+
+    def parenthesize(self, item, level, strict=False):
+        # Frozen relations are atoms; everything else as sympy does.
+        if item in self.frozen:
+            return self.frozen[item]
+        return super().parenthesize(item, level, strict)
+
+
+def c_expr(printer: StoragePrinter, expr) -> str:
+    """Return ``expr`` printed by ``printer`` as one C expression (no statements)."""
+    return printer.doprint(sympy.sympify(expr))
+
+
+__all__ = ["MATH_MACROS", "StoragePrinter", "c_expr"]

@@ -1,0 +1,92 @@
+"""MATLAB and Octave expression printers.
+
+:class:`BgOctavePrinter` subclasses sympy's ``OctaveCodePrinter``; the
+MATLAB variant :class:`BgMatlabPrinter` additionally refuses any text that
+only Octave accepts (``!=``, ``!``, ``#``, double quotes, ``++``), so a printer
+change in sympy cannot silently produce a file that MATLAB rejects.
+"""
+
+from __future__ import annotations
+
+import re
+
+import sympy
+from sympy.printing.octave import OctaveCodePrinter
+
+#: Text that Octave accepts and MATLAB does not.
+OCTAVE_ONLY = re.compile(r'!|#|"|\+\+|--|\+=|-=|\*=|/=|\bendfunction\b|\bendif\b|\bendfor\b'
+                         r'|\bendwhile\b|\bprintf\b|\bunwind_protect\b')
+
+
+class BgOctavePrinter(OctaveCodePrinter):
+    """Print sympy expressions as Octave/MATLAB scalar code.
+
+    Parameters
+    ----------
+    names : dict
+        Symbol -> identifier for every symbol an expression may hold.
+    """
+
+    printmethod = "_bgoctave"
+
+    def __init__(self, names: dict[sympy.Symbol, str]):
+        super().__init__({"inline": True})
+        self.names = names
+        self._not_supported = set()
+        self._number_symbols = set()
+
+    def print_expr(self, expr) -> str:
+        """Return the text of one scalar expression."""
+        text = self._print(sympy.sympify(expr))
+        if self._not_supported:
+            bad = ", ".join(sorted(str(e) for e in self._not_supported))
+            self._not_supported.clear()
+            raise ValueError(f"cannot print for {type(self).__name__}: {bad}")
+        return text
+
+    def _print_Symbol(self, expr):
+        try:
+            return self.names[expr]
+        except KeyError:
+            raise KeyError(f"symbol {expr.name!r} has no identifier") from None
+
+    _print_Dummy = _print_Symbol
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+    def _print_Relational(self, expr):
+        op = "~=" if expr.rel_op == "!=" else expr.rel_op
+        lhs = self.parenthesize(expr.lhs, sympy.printing.precedence.precedence(expr))
+        rhs = self.parenthesize(expr.rhs, sympy.printing.precedence.precedence(expr))
+        return f"({lhs} {op} {rhs})"
+
+    def _print_Mod(self, expr):
+        # The same spelled-out formula as the Python printer (MATLAB's and
+        # Octave's mod() add their own round-off corrections).
+        x, y = (self._print(a) for a in expr.args)
+        return f"(({x}) - ({y}).*floor(({x})./({y})))"
+
+    def _print_Heaviside(self, expr):
+        # heaviside() needs the Symbolic Math Toolbox in MATLAB.
+        arg = self._print(expr.args[0])
+        return f"(({arg} > 0) + 0.5*({arg} == 0))"
+
+    def _print_DiracDelta(self, expr):
+        return "0"
+
+    def _print_ComplexInfinity(self, expr):
+        return "NaN"
+
+
+class BgMatlabPrinter(BgOctavePrinter):
+    """The Octave printer restricted to syntax MATLAB accepts."""
+
+    printmethod = "_bgmatlab"
+
+    def print_expr(self, expr) -> str:
+        """Return the text of one scalar expression; raise on Octave-only syntax."""
+        text = super().print_expr(expr)
+        if OCTAVE_ONLY.search(text):
+            raise ValueError(f"printer produced Octave-only syntax: {text!r}")
+        return text

@@ -1,0 +1,70 @@
+"""Python expression printer for the emitted simulation modules.
+
+The emitted module evaluates one scalar at a time inside ``rhs``, so the
+printer targets the ``math`` module (much faster than numpy on scalars).
+Every symbol is printed through a map to the identifiers chosen by
+:class:`converters.printing.naming.NameMap`; a symbol missing from the map is
+a bug in the emitter and raises instead of leaking a file name into code.
+"""
+
+from __future__ import annotations
+
+import sympy
+from sympy.printing.pycode import PythonCodePrinter
+
+
+class BgPythonPrinter(PythonCodePrinter):
+    """Print sympy expressions as scalar Python using ``math``.
+
+    Parameters
+    ----------
+    names : dict
+        Symbol -> identifier for every symbol an expression may hold.
+    """
+
+    printmethod = "_bgpython"
+
+    def __init__(self, names: dict[sympy.Symbol, str]):
+        super().__init__({"fully_qualified_modules": True, "standard": "python3"})
+        self.names = names
+        # doprint() creates these; print_expr() bypasses doprint for speed.
+        self._not_supported = set()
+        self._number_symbols = set()
+
+    def print_expr(self, expr) -> str:
+        """Return the Python text of one scalar expression."""
+        text = self._print(sympy.sympify(expr))
+        if self._not_supported:
+            bad = ", ".join(sorted(str(e) for e in self._not_supported))
+            self._not_supported.clear()
+            raise ValueError(f"cannot print in Python: {bad}")
+        return text
+
+    def _print_Symbol(self, expr):
+        try:
+            return self.names[expr]
+        except KeyError:
+            raise KeyError(f"symbol {expr.name!r} has no Python identifier") from None
+
+    _print_Dummy = _print_Symbol
+
+    def _print_Float(self, expr):
+        # repr round-trips the double; sympy's default prints 15 digits only.
+        return repr(float(expr))
+
+    def _print_Mod(self, expr):
+        # Spelled out so every target rounds alike: Python's % is exact, MATLAB's
+        # mod is x - floor(x/y)*y, and the two differ at a pulse's edge.
+        x, y = (self._print(a) for a in expr.args)
+        return f"(({x}) - ({y})*math.floor(({x})/({y})))"
+
+    def _print_Heaviside(self, expr):
+        # Jacobians of Min/Max hold Heaviside; H(0) = 1/2 as in sympy.
+        arg = self._print(expr.args[0])
+        return f"(1.0 if {arg} > 0 else (0.0 if {arg} < 0 else 0.5))"
+
+    def _print_DiracDelta(self, expr):
+        return "0.0"  # zero almost everywhere: the Jacobian of sign/step
+
+    def _print_ComplexInfinity(self, expr):
+        return "math.nan"

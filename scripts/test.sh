@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Set up a fresh machine and run the whole test suite: the unit tests, then
+# `bgconvert check corpus` (every corpus model validated, analysed, compared
+# with its sidecar, emitted to every target and verified in each real tool).
+#
+# It installs what the tests need: GNU Octave from Debian's packages (the
+# MATLAB and Octave targets run in octave-cli) and the Python dependencies,
+# rumoca and pre-commit included, from PyPI into ./.venv.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if ! command -v octave-cli >/dev/null 2>&1; then
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends octave >/dev/null
+fi
+command -v gcc >/dev/null 2>&1 || { echo "gcc is needed for the FMU target: apt-get install gcc" >&2; exit 1; }
+
+PYTHON=${PYTHON:-python3}
+[ -x .venv/bin/python ] || "$PYTHON" -m venv .venv
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q -e '.[test]'
+
+export PATH="$PWD/.venv/bin:$PATH"
+mkdir -p reports
+start=$(date +%s)
+python -m pytest -q --junitxml=reports/pytest.xml "$@"
+bgconvert check corpus -j 2 --junit reports/corpus.xml
+echo "whole suite: $(( $(date +%s) - start )) s"
