@@ -33,8 +33,13 @@ def output_scale(y: np.ndarray) -> float:
     return magnitude if magnitude > 0 else 1.0
 
 
-def tube(t: np.ndarray, y: np.ndarray, cuts: list[float]) -> tuple[np.ndarray, np.ndarray]:
-    """Return (lo, hi): the reference envelope allowed at each sample."""
+def tube(t: np.ndarray, y: np.ndarray, cuts: list[float],
+         limits: dict[float, tuple[float, float]] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Return (lo, hi): the reference envelope allowed at each sample.
+
+    Samples within one grid step of a cut may take any reference value of
+    their neighbours, or the output's limits just before and after the cut.
+    """
     lo = y.copy()
     hi = y.copy()
     if len(t) < 2 or not cuts:
@@ -42,10 +47,12 @@ def tube(t: np.ndarray, y: np.ndarray, cuts: list[float]) -> tuple[np.ndarray, n
     step = float(np.max(np.diff(t)))
     for c in cuts:
         near = np.nonzero(np.abs(t - c) <= step * 1.0000001)[0]
+        extra = list((limits or {}).get(c, ()))
         for i in near:
             a, b = max(0, i - 1), min(len(t), i + 2)
-            lo[i] = min(lo[i], float(np.min(y[a:b])))
-            hi[i] = max(hi[i], float(np.max(y[a:b])))
+            values = list(y[a:b]) + extra
+            lo[i] = min(lo[i], float(np.min(values)))
+            hi[i] = max(hi[i], float(np.max(values)))
     return lo, hi
 
 
@@ -58,12 +65,13 @@ def resample(t_from: np.ndarray, y_from: np.ndarray, t_to: np.ndarray) -> np.nda
 
 
 def compare_output(name: str, t: np.ndarray, ref: np.ndarray, got: np.ndarray,
-                   cuts: list[float], rtol: float, atol: float) -> OutputError:
+                   cuts: list[float], rtol: float, atol: float,
+                   limits: dict[float, tuple[float, float]] | None = None) -> OutputError:
     """Compare one output of a target with the reference."""
     scale = output_scale(ref)
     if got.shape != ref.shape or not np.all(np.isfinite(got)):
         return OutputError(name, float("inf"), scale, float("inf"), False)
-    lo, hi = tube(t, ref, cuts)
+    lo, hi = tube(t, ref, cuts, limits)
     err = np.maximum(0.0, np.maximum(lo - got, got - hi))
     max_abs = float(np.max(err)) if err.size else 0.0
     normalized = max_abs / scale

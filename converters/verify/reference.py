@@ -26,6 +26,7 @@ class Trajectory:
     outputs: dict[str, np.ndarray]
     states: np.ndarray | None = None
     info: dict = field(default_factory=dict)
+    limits: dict[float, dict[str, tuple[float, float]]] = field(default_factory=dict)
 
 
 def _lambdify(args, exprs):
@@ -116,8 +117,11 @@ def reference_tolerances(model: EquationModel) -> tuple[float, float]:
 
 
 def simulate(numeric: NumericModel, grid: np.ndarray, cuts: list[float], rtol: float,
-             atol: float, method: str = "LSODA") -> np.ndarray:
-    """Integrate piecewise between ``cuts``; return the states on ``grid`` (n x len(grid))."""
+             atol: float, method: str = "LSODA", at_cuts: dict | None = None) -> np.ndarray:
+    """Integrate piecewise between ``cuts``; return the states on ``grid`` (n x len(grid)).
+
+    ``at_cuts``, when given, receives the state at every cut (it is continuous there).
+    """
     edges = [grid[0]] + [c for c in cuts if grid[0] < c < grid[-1]] + [grid[-1]]
     x = numeric.x0.copy()
     out = np.empty((len(x), len(grid)))
@@ -140,6 +144,8 @@ def simulate(numeric: NumericModel, grid: np.ndarray, cuts: list[float], rtol: f
         idx = np.searchsorted(sol.t, pts)
         out[:, mask] = sol.y[:, idx]
         x = sol.y[:, -1]
+        if at_cuts is not None and not last:
+            at_cuts[b] = x.copy()
     return out
 
 
@@ -153,12 +159,20 @@ def reference(model: EquationModel, values: dict[str, float] | None = None,
     grid = model.experiment.grid()
     cuts = breakpoints(model, values)
     rtol, atol = reference_tolerances(model)
-    states = simulate(numeric, grid, cuts, rtol, atol)
+    at_cuts: dict[float, np.ndarray] = {}
+    states = simulate(numeric, grid, cuts, rtol, atol, at_cuts=at_cuts)
     outputs = numeric.outputs(grid, states)
+    # Each output just before and just after every cut: the values a sample
+    # that lands on a discontinuity may legitimately take.
+    limits = {}
+    for b, x in at_cuts.items():
+        d = 1e-9 * max(1.0, abs(b))
+        pair = numeric.outputs(np.array([b - d, b + d]), np.column_stack([x, x]))
+        limits[b] = {name: (float(v[0]), float(v[1])) for name, v in pair.items()}
     info = {"method": "scipy solve_ivp LSODA, restarted at every breakpoint",
             "rtol": rtol, "atol": atol, "points": len(grid), "breakpoints": cuts,
             "seconds": round(time.perf_counter() - t0, 3)}
-    traj = Trajectory(grid, outputs, states, info)
+    traj = Trajectory(grid, outputs, states, info, limits)
     if energy is not None:
         traj.info["energy"] = _energy_balance(model, values, states, numeric)
     return traj

@@ -140,7 +140,9 @@ def _judge(target, result: runners.RunResult, model, ref: Trajectory, rtol, atol
             tr.error = f"the target did not produce output {out.name!r}"
             return tr
         y = resample(result.time, got, ref.time)
-        err = compare_output(out.name, ref.time, ref.outputs[out.name], y, cuts, rtol, atol)
+        limits = {b: v[out.name] for b, v in ref.limits.items()}
+        err = compare_output(out.name, ref.time, ref.outputs[out.name], y, cuts, rtol, atol,
+                             limits)
         tr.outputs.append(err)
         worst = max(worst, err.normalized_error)
     tr.max_error = worst
