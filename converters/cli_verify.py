@@ -55,6 +55,14 @@ def cmd_verify(argv: list[str]) -> int:
     parser.add_argument("--atol", type=float, help="absolute comparison tolerance")
     args = parser.parse_args(argv)
     targets = [t.strip() for t in args.targets.split(",") if t.strip()]
+    if args.plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            from converters.errors import BgError
+
+            raise BgError("--plot needs matplotlib: pip install matplotlib "
+                          "(or pip install 'bgconvert[plot]')") from None
     graph = load(args.file, args.forced)
     report = verify(graph, targets, rtol=args.rtol, atol=args.atol, plot_dir=args.plot)
     sys.stdout.write(f"verify {report.model} ({args.file})\n")

@@ -19,7 +19,6 @@ from converters.analysis.model import (
     ExperimentInfo,
     InputInfo,
     OutputInfo,
-    EnergyInfo,
     ParamInfo,
     StateInfo,
     TimeEvent,
@@ -176,40 +175,7 @@ def _package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMod
         algebraic_loops=tuple(deriv.loops),
         warnings=tuple(deriv.warnings),
         source=flat.source,
-        energy=_energy(flat, deriv, fix),
     )
-
-
-def _energy(flat: FlatGraph, deriv: Derivation, fix) -> EnergyInfo | None:
-    """Return the energy balance terms, or None when some storage is not linear."""
-    from converters.analysis.equations import _sgn_one_port
-    from converters.analysis.flatten import bond_symbol
-
-    values = deriv.bond_values
-    bonds_of: dict[str, list] = {}
-    for b in flat.bonds.values():
-        bonds_of.setdefault(b.from_element, []).append(b)
-        bonds_of.setdefault(b.to_element, []).append(b)
-    stored, supplied, dissipated = [], [], []
-    for el in flat.elements.values():
-        bonds = bonds_of.get(el.id, [])
-        if el.kind in ("C", "I"):
-            if el.laws or el.ports:
-                return None
-            (b,) = bonds
-            kind = "q" if el.kind == "C" else "p"
-            state = bond_symbol(kind, b.id)
-            state = deriv.dependent_states.get(state, state)
-            stiffness = el.attrs["c" if kind == "q" else "i"]
-            stored.append(state**2 / (2 * stiffness))
-        elif el.kind in ("Se", "Sf", "MSe", "MSf", "R"):
-            for b in bonds:
-                power = _sgn_one_port(el, b) * values[("e", b.id)] * values[("f", b.id)]
-                (dissipated if el.kind == "R" else supplied).append(power)
-    if not stored:
-        return None
-    return EnergyInfo(fix(sympy.Add(*stored)), fix(sympy.Add(*supplied)),
-                      fix(sympy.Add(*dissipated)))
 
 
 def breakpoints(model: EquationModel, values: dict[str, float] | None = None,

@@ -160,7 +160,6 @@ class EquationModel:
     algebraic_loops: tuple[tuple[str, ...], ...] = ()
     warnings: tuple[str, ...] = ()
     source: str | None = None
-    energy: EnergyInfo | None = None
 
     @property
     def is_explicit(self) -> bool:

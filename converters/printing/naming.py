@@ -46,7 +46,7 @@ _MODELICA = {
     "max", "sum", "product", "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh",
     "cosh", "tanh", "exp", "log", "log10", "pre", "edge", "change", "reinit", "sample",
     "noEvent", "smooth", "delay", "cardinality", "homotopy", "semiLinear", "assert",
-    "terminate", "initial", "terminal", "Real", "Integer", "Boolean", "String", "size",
+    "terminate", "terminal", "Real", "Integer", "Boolean", "String", "size",
     "ndims", "zeros", "ones", "fill", "identity", "diagonal", "linspace", "transpose",
     "cross", "skew", "scalar", "vector", "matrix", "cat", "array", "Modelica", "BondLib",
     "pi", "e",

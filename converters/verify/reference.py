@@ -15,7 +15,7 @@ import sympy
 from scipy.integrate import solve_ivp
 
 from converters.analysis.api import breakpoints, parameter_substitution
-from converters.analysis.model import TIME, EquationModel
+from converters.analysis.model import TIME, EnergyInfo, EquationModel
 
 
 @dataclass
@@ -150,10 +150,13 @@ def simulate(numeric: NumericModel, grid: np.ndarray, cuts: list[float], rtol: f
 
 
 def reference(model: EquationModel, values: dict[str, float] | None = None,
-              with_energy: bool = True) -> Trajectory:
-    """Return the reference trajectories of ``model`` on its experiment grid."""
+              energy: EnergyInfo | None = None) -> Trajectory:
+    """Return the reference trajectories of ``model`` on its experiment grid.
+
+    With ``energy``, the net supplied energy is integrated beside the states
+    so that the energy balance can be checked.
+    """
     t0 = time.perf_counter()
-    energy = model.energy if with_energy else None
     extra = [energy.supplied - energy.dissipated] if energy is not None else []
     numeric = NumericModel(model, values, extra)
     grid = model.experiment.grid()
@@ -174,13 +177,13 @@ def reference(model: EquationModel, values: dict[str, float] | None = None,
             "seconds": round(time.perf_counter() - t0, 3)}
     traj = Trajectory(grid, outputs, states, info, limits)
     if energy is not None:
-        traj.info["energy"] = _energy_balance(model, values, states, numeric)
+        traj.info["energy"] = _energy_balance(model, energy, values, states, numeric)
     return traj
 
 
-def _energy_balance(model, values, states, numeric) -> dict:
+def _energy_balance(model, energy, values, states, numeric) -> dict:
     subs = parameter_substitution(model, values)
-    stored = model.energy.stored.xreplace(subs)
+    stored = energy.stored.xreplace(subs)
     inputs = {u.symbol: u.value.xreplace(subs) for u in model.inputs}
     stored = stored.xreplace(inputs)
     fn = _lambdify([TIME] + numeric.xs, stored)

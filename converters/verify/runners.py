@@ -228,9 +228,9 @@ def _modelica_class(text: str, model: EquationModel) -> str:
 
 def run_fmu(files: dict[str, bytes], workdir: Path, model: EquationModel) -> RunResult:
     """Validate and simulate an emitted FMU with fmpy (CVode)."""
-    from converters.verify import fmu_runner
-
     import fmpy
+
+    from converters.verify import fmu_runner
 
     version = fmpy.__version__
     write_files(files, workdir)

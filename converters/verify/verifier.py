@@ -59,7 +59,9 @@ def verify(graph: ir.BondGraph, targets: list[str] | tuple[str, ...] | None = No
     atol = DEFAULT_ATOL if atol is None else atol
     analysis = analyze_full(graph)
     model = analysis.model
-    ref = reference(model)
+    from converters.analysis.energy import energy_balance
+
+    ref = reference(model, energy=energy_balance(analysis))
     report = VerifyReport(model.name, graph.source, dict(ref.info), rtol, atol)
     report.checks.extend(_cross_checks(model, ref, rtol))
     with tempfile.TemporaryDirectory(prefix="bgconvert-verify-") as tmp:

@@ -1,0 +1,49 @@
+"""Energy bookkeeping of a bond graph with linear storage (the verifier's cross-check)."""
+
+from __future__ import annotations
+
+import sympy
+
+from converters.analysis.equations import _sgn_one_port, input_rate_symbols
+from converters.analysis.flatten import bond_symbol
+from converters.analysis.model import TIME, EnergyInfo
+
+
+def energy_balance(analysis) -> EnergyInfo | None:
+    """Return the energy balance terms, or None when some storage is not linear.
+
+    Computed on demand (the verifier's cross-check): it touches every bond.
+    """
+    flat, deriv = analysis.flat, analysis.derivation
+    rate_subs = {placeholder: sympy.diff(u.value, TIME)
+                 for u in analysis.model.inputs
+                 for sym, placeholder in input_rate_symbols().items() if sym == u.symbol}
+
+    def fix(e):
+        return e.xreplace(rate_subs) if rate_subs else e
+
+    values = deriv.bond_values
+    bonds_of: dict[str, list] = {}
+    for b in flat.bonds.values():
+        bonds_of.setdefault(b.from_element, []).append(b)
+        bonds_of.setdefault(b.to_element, []).append(b)
+    stored, supplied, dissipated = [], [], []
+    for el in flat.elements.values():
+        bonds = bonds_of.get(el.id, [])
+        if el.kind in ("C", "I"):
+            if el.laws or el.ports:
+                return None
+            (b,) = bonds
+            kind = "q" if el.kind == "C" else "p"
+            state = bond_symbol(kind, b.id)
+            state = deriv.dependent_states.get(state, state)
+            stiffness = el.attrs["c" if kind == "q" else "i"]
+            stored.append(state**2 / (2 * stiffness))
+        elif el.kind in ("Se", "Sf", "MSe", "MSf", "R"):
+            for b in bonds:
+                power = _sgn_one_port(el, b) * values[("e", b.id)] * values[("f", b.id)]
+                (dissipated if el.kind == "R" else supplied).append(power)
+    if not stored:
+        return None
+    return EnergyInfo(fix(sympy.Add(*stored)), fix(sympy.Add(*supplied)),
+                      fix(sympy.Add(*dissipated)))

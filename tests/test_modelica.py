@@ -1,0 +1,407 @@
+"""The Modelica targets: printer, both emitted forms, and simulation in rumoca.
+
+Each rumoca run gets its own directory, since rumoca compiles every ``.mo``
+file beside the one it opens.  The reference trajectories come from a
+scipy ``solve_ivp`` of the EquationModel itself (lambdified here and
+integrated piecewise between the analysis breakpoints).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy
+from scipy.integrate import solve_ivp
+from scipy.optimize import fsolve
+
+from converters import ir
+from converters.analysis import analyze, breakpoints
+from converters.analysis.api import parameter_substitution
+from converters.analysis.model import (
+    TIME,
+    AlgebraicInfo,
+    EquationModel,
+    ExperimentInfo,
+    InputInfo,
+    InputSymbol,
+    OutputInfo,
+    ParamInfo,
+    StateInfo,
+)
+from converters.emitters import modelica_equations
+from converters.emitters.modelica import emit_acausal
+from converters.io.json_format import read_json
+from converters.io.xml_format import read_xml
+from converters.printing.modelica import modelica_code
+
+ROOT = Path(__file__).resolve().parents[1]
+CORPUS = sorted(p for p in (ROOT / "corpus").glob("*/*") if p.suffix in (".xml", ".json")
+                and p.name != "expected.json")
+GOLDEN = Path(__file__).parent / "golden_modelica"
+GOLDEN_MODELS = ("dc_motor", "opamp_charge_amp", "piezo_accelerometer")
+SPEED: list[str] = []
+
+
+def rumoca_module():
+    """Return the rumoca module, failing with the install command when it is missing."""
+    try:
+        import rumoca
+    except ImportError:
+        pytest.fail("rumoca is needed: pip install 'rumoca>=0.10' (or pip install -e .[test])")
+    return rumoca
+
+
+def read(path: Path) -> ir.BondGraph:
+    """Read a corpus file in either spelling."""
+    data = path.read_bytes()
+    return read_xml(data, path.name) if path.suffix == ".xml" else read_json(data, path.name)
+
+
+def run_rumoca(files: dict[str, str], tmp: Path, exp: ExperimentInfo):
+    """Write ``files`` into their own directory, simulate in rumoca; return the outputs.
+
+    The result is an array (points, outputs), columns in declaration order.
+    """
+    rumoca_module()
+    from converters.verify.rumoca_runner import simulate
+
+    (fname, text), = files.items()
+    tmp.mkdir(parents=True, exist_ok=True)
+    path = tmp / fname
+    path.write_text(text, encoding="utf-8")
+    run = simulate(path, fname[:-3], start=exp.start, stop=exp.stop, points=exp.points,
+                   rtol=exp.rtol, atol=exp.atol, names=[])
+    assert run.structure.is_balanced, run.structure
+    SPEED.append(f"{tmp.name}: compile {run.compile_seconds:.3f} s, "
+                 f"simulate {run.simulate_seconds:.3f} s")
+    return np.column_stack([run.values[n] for n in run.outputs])
+
+
+def reference(model: EquationModel):
+    """Integrate ``model`` with scipy between its breakpoints; return the outputs on the grid."""
+    subs = parameter_substitution(model, None)
+    ps = [p.symbol for p in model.parameters]
+    pv = [float(subs.get(p.symbol, p.value)) for p in model.parameters]
+    xs = [s.symbol for s in model.states]
+    zs = [a.symbol for a in model.algebraics]
+    usub = {u.symbol: u.value for u in model.inputs}
+    args = (TIME, xs, zs, ps)
+
+    def fn(exprs):
+        # Parameters stay arguments: substituting them symbolically can divide by zero
+        # in a branch that is never taken.
+        code = sympy.lambdify(args, [e.xreplace(usub) for e in exprs], "numpy")
+        return lambda t, x, z: code(t, x, z, pv)
+
+    f = fn(model.derivatives)
+    h = fn([o.expr for o in model.outputs])
+    g = fn([a.residual for a in model.algebraics])
+    z0 = [float(sympy.lambdify([ps], a.guess)(pv)) for a in model.algebraics]
+    state = {"z": np.array(z0, dtype=float)}
+
+    def solve_z(t, x):
+        if not zs:
+            return []
+        z = fsolve(lambda z: np.array(g(t, x, z), dtype=float), state["z"], xtol=1e-13)
+        state["z"] = z
+        return z
+
+    def rhs(t, x):
+        return np.array(f(t, x, solve_z(t, x)), dtype=float)
+
+    exp = model.experiment
+    grid = exp.grid()
+    x0 = np.array([float(sympy.lambdify([ps], s.initial)(pv)) for s in model.states],
+                  dtype=float)
+    edges = [exp.start, *breakpoints(model, None, exp.start, exp.stop), exp.stop]
+    ys = np.zeros((len(grid), len(model.outputs)))
+    x = x0
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        last = b == exp.stop
+        idx = np.nonzero((grid >= a) & ((grid <= b) if last else (grid < b)))[0]
+        times = np.append(grid[idx], b) if not last else grid[idx]
+        sol = solve_ivp(rhs, (a, b), x, method="Radau", t_eval=times, rtol=exp.rtol,
+                        atol=exp.atol)
+        assert sol.success, sol.message
+        for col, k in enumerate(idx):
+            xt = sol.y[:, col]
+            ys[k] = np.array(h(grid[k], xt, solve_z(grid[k], xt)), dtype=float)
+        x = sol.y[:, -1]
+    return ys
+
+
+def compare(model, y_ref, y, tol):
+    """Assert each output matches within ``tol`` of its range; return the worst error."""
+    worst = 0.0
+    assert y.shape == y_ref.shape
+    for k, out in enumerate(model.outputs):
+        rng = float(np.ptp(y_ref[:, k])) or max(1.0, float(np.max(np.abs(y_ref[:, k]))))
+        err = float(np.max(np.abs(y[:, k] - y_ref[:, k]))) / rng
+        assert err <= tol, f"output {out.name}: error {err:.3g} of its range exceeds {tol}"
+        worst = max(worst, err)
+    return worst
+
+
+def tolerance(path: Path) -> float:
+    """Return the comparison tolerance (relative to output range) of a corpus model."""
+    sidecar = path.parent / "expected.json"
+    tol = json.loads(sidecar.read_text())["tolerance"] if sidecar.exists() else {}
+    # rumoca's BDF and scipy's Radau each meet rtol locally; the global error of
+    # both is a small multiple of it.
+    return max(1e-4, 100 * float(tol.get("rtol", 1e-6)))
+
+
+# ------------------------------------------------------------------ printer
+
+X, Y = sympy.symbols("x y", real=True)
+SYMS = {X: "x", Y: "c1.y"}
+
+
+@pytest.mark.parametrize("expr, text", [
+    (X * -Y, "-x*c1.y"),
+    (X ** -2, "x^(-2)"),
+    (X ** sympy.Rational(1, 3), "x^(1/3)"),
+    (sympy.sqrt(X + 1), "sqrt(x + 1)"),
+    (sympy.Piecewise((1, TIME >= 0.5), (0, True)), "(if time >= 0.5 then 1 else 0)"),
+    (sympy.Piecewise((X, X < 1), (Y, X < 2), (0, True)),
+     "(if x < 1 then x elseif x < 2 then c1.y else 0)"),
+    (sympy.Eq(X, Y, evaluate=False), "(x >= c1.y and x <= c1.y)"),
+    (sympy.Max(X, Y, 3), "max(3, max(x, c1.y))"),
+    (sympy.Mod(X, 2), "mod(x, 2)"),
+    (sympy.ceiling(X), "ceil(x)"),
+    (sympy.pi * X, f"{math.pi!r}*x"),
+    (sympy.atan2(Y, X), "atan2(c1.y, x)"),
+])
+def test_printer(expr, text):
+    assert modelica_code(expr, SYMS) == text
+
+
+def test_printer_refuses_unmapped_symbol():
+    with pytest.raises(ValueError, match="no Modelica name"):
+        modelica_code(sympy.Symbol("end", real=True) + 1, SYMS)
+
+
+# --------------------------------------------------- hand-built flat models
+
+def _p(name, value, unit=None, desc=None):
+    return ParamInfo(name, sympy.Symbol(name, real=True), value, sympy.Float(value), unit, desc)
+
+
+def rlc_model(name="rlc", desc="series RLC with a step", pname="R"):
+    R, L, C = _p(pname, 2.0, "Ohm", desc), _p("L", 0.5, "H"), _p("C", 0.1, "F")
+    q, p = sympy.Symbol("q3", real=True), sympy.Symbol("p2", real=True)
+    u = InputSymbol("SE1", real=True)
+    step = sympy.Piecewise((1, TIME >= 0.2), (0, True))
+    return EquationModel(
+        name=name, description=desc, parameters=(R, L, C),
+        states=(StateInfo("p2", p, "p", sympy.Integer(0), "I2"),
+                StateInfo("q3", q, "q", sympy.Integer(0), "C3")),
+        inputs=(InputInfo("SE1", u, "Se", 3 * step),),
+        derivatives=(u - R.symbol * p / L.symbol - q / C.symbol, p / L.symbol),
+        outputs=(OutputInfo("vc", q / C.symbol, "V"), OutputInfo("current", p / L.symbol, "A")),
+        experiment=ExperimentInfo(0.0, 3.0, 301, 1e-8, 1e-10),
+    ) , step
+
+
+def pendulum_dae():
+    """A nonlinear pendulum whose angular acceleration is an algebraic unknown z."""
+    g, ell = _p("g", 9.81), _p("l", 1.0)
+    th, om = sympy.Symbol("q1", real=True), sympy.Symbol("p2", real=True)
+    z = sympy.Symbol("z1", real=True)
+    pulse = sympy.Piecewise((1, (TIME >= 0.5) & (sympy.Mod(TIME - 0.5, 1.0) < 0.25)), (0, True))
+    return EquationModel(
+        name="pendulum", description="pendulum with an implicit acceleration", parameters=(g, ell),
+        states=(StateInfo("q1", th, "q", sympy.Float(0.3)), StateInfo("p2", om, "p", sympy.Integer(0))),
+        inputs=(), derivatives=(om, z),
+        outputs=(OutputInfo("theta", th), OutputInfo("omega", om)),
+        algebraics=(AlgebraicInfo("z1", z, z + z ** 3 / 100 + g.symbol / ell.symbol * sympy.sin(th)
+                                  - pulse, sympy.Integer(0), "loop"),),
+        experiment=ExperimentInfo(0.0, 3.0, 301, 1e-8, 1e-10),
+    )
+
+
+def _flat_check(model, tmp_path, tol=1e-4):
+    files = modelica_equations.emit(model, source="hand.xml")
+    y = run_rumoca(files, tmp_path / model.name, model.experiment)
+    return compare(model, reference(model), y, tol)
+
+
+def test_flat_rlc_step(tmp_path):
+    model, _ = rlc_model()
+    _flat_check(model, tmp_path)
+
+
+def test_flat_dae_with_pulse(tmp_path):
+    _flat_check(pendulum_dae(), tmp_path)
+
+
+def test_flat_is_deterministic():
+    model, _ = rlc_model()
+    assert modelica_equations.emit(model) == modelica_equations.emit(model)
+
+
+# ------------------------------------------------------------- naming safety
+
+NASTY = 'quote " backslash \\ comment */ /* newline\n  end nasty; model Evil equation'
+
+
+@pytest.mark.parametrize("pname", ["end", "der", "time", "model", "class", "BondGraphLib"])
+def test_flat_naming_safety(pname, tmp_path):
+    model, _ = rlc_model(name="model", desc=NASTY, pname=pname)
+    files = modelica_equations.emit(model)
+    (text,) = files.values()
+    for line in text.splitlines():
+        assert not line.lstrip().startswith(("end nasty", "model Evil"))
+    _flat_check(model, tmp_path)
+
+
+def _xml(name, pname, eid, desc):
+    from xml.sax.saxutils import escape, quoteattr
+    d = quoteattr(desc)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<bondgraph xmlns="urn:bgconvert:bondgraph" version="1" name="{name}">
+  <description>{escape(desc)}</description>
+  <parameters>
+    <parameter name="{pname}" value="2" unit="Ohm" description={d}/>
+    <parameter name="L" value="0.5"/>
+    <parameter name="Cc" value="0.1"/>
+  </parameters>
+  <elements>
+    <element id="SE1" kind="Se" value="3*step(0.2)" description={d}/>
+    <element id="J" kind="J1"/>
+    <element id="{eid}" kind="R" r="{pname}" description={d}/>
+    <element id="I2" kind="I" i="L"/>
+    <element id="C3" kind="C" c="Cc"/>
+  </elements>
+  <bonds>
+    <bond id="1" from="SE1" to="J"/>
+    <bond id="2" from="J" to="I2"/>
+    <bond id="3" from="J" to="C3"/>
+    <bond id="4" from="J" to="{eid}"/>
+  </bonds>
+  <outputs>
+    <output name="{pname}" value="q3/Cc" unit="V" description={d}/>
+    <output name="current" value="f2"/>
+  </outputs>
+  <experiment start="0" stop="3" points="301" rtol="1e-8" atol="1e-10"/>
+</bondgraph>
+""".encode()
+
+
+@pytest.mark.parametrize("name, pname, eid", [
+    ("model", "end", "model"), ("der", "der", "time"), ("time", "time", "der"),
+    ("class", "model", "class"), ("BondGraphLib", "class", "BondGraphLib"),
+])
+def test_acausal_naming_safety(name, pname, eid, tmp_path):
+    graph = read_xml(_xml(name, pname, eid, NASTY), "nasty.xml")
+    model = analyze(graph)
+    for form, files in (("acausal", emit_acausal(graph)),
+                        ("flat", modelica_equations.emit(model))):
+        (text,) = files.values()
+        for line in text.splitlines():
+            assert not line.lstrip().startswith(("end nasty", "model Evil")), line
+        (fname,) = files
+        assert fname[:-3] != name or name not in ("model", "der", "time", "class")
+        y = run_rumoca(files, tmp_path / form, model.experiment)
+        compare(model, reference(model), y, 1e-4)
+
+
+# ------------------------------------------------------------------- corpus
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", CORPUS, ids=[p.stem for p in CORPUS])
+@pytest.mark.parametrize("form", ["acausal", "flat"])
+def test_corpus_in_rumoca(path, form, tmp_path):
+    graph = read(path)
+    model = analyze(graph)
+    files = emit_acausal(graph, source=path.name) if form == "acausal" else \
+        modelica_equations.emit(model, source=path.name)
+    started = time.perf_counter()
+    y = run_rumoca(files, tmp_path / f"{path.stem}-{form}", model.experiment)
+    SPEED.append(f"{path.stem} {form}: total {time.perf_counter() - started:.3f} s")
+    compare(model, reference(model), y, tolerance(path))
+
+
+@pytest.mark.parametrize("stem", GOLDEN_MODELS)
+@pytest.mark.parametrize("form", ["acausal", "flat"])
+def test_golden(stem, form):
+    path = ROOT / "corpus" / stem / f"{stem}.xml"
+    graph = read(path)
+    files = emit_acausal(graph, source=path.name) if form == "acausal" else \
+        modelica_equations.emit(analyze(graph), source=path.name)
+    (text,) = files.values()
+    golden = GOLDEN / f"{stem}.{form}.mo"
+    assert text == golden.read_text(encoding="utf-8"), (
+        f"{golden} differs; regenerate with: python -m tests.test_modelica --regen")
+
+
+# ------------------------------------ derivative causality and algebraic loops
+
+DERIV_XML = b"""<?xml version="1.0" encoding="UTF-8"?>
+<bondgraph xmlns="urn:bgconvert:bondgraph" version="1" name="two_masses">
+  <description>two inertias rigidly coupled: one is in derivative causality</description>
+  <parameters>
+    <parameter name="m1" value="1"/><parameter name="m2" value="3"/>
+    <parameter name="b" value="0.5"/><parameter name="F" value="2"/>
+  </parameters>
+  <elements>
+    <element id="SE1" kind="Se" value="F*step(0.1)"/>
+    <element id="J" kind="J1"/>
+    <element id="I2" kind="I" i="m1"/>
+    <element id="I3" kind="I" i="m2"/>
+    <element id="R4" kind="R" r="b"/>
+  </elements>
+  <bonds>
+    <bond id="1" from="SE1" to="J"/><bond id="2" from="J" to="I2"/>
+    <bond id="3" from="J" to="I3"/><bond id="4" from="J" to="R4"/>
+  </bonds>
+  <outputs><output name="v" value="f2"/><output name="force3" value="e3"/></outputs>
+  <experiment start="0" stop="5" points="501" rtol="1e-8" atol="1e-10"/>
+</bondgraph>
+"""
+
+LOOP_FILE = ROOT / "corpus" / "algebraic_loop" / "algebraic_loop.xml"
+
+
+@pytest.mark.parametrize("xml, what", [(DERIV_XML, "derivative"),
+                                       (LOOP_FILE.read_bytes(), "loop")])
+def test_acausal_compiler_resolves(xml, what, tmp_path):
+    graph = read_xml(xml, f"{what}.xml")
+    model = analyze(graph)
+    if what == "derivative":
+        assert model.derivative_causality, "the test model must have derivative causality"
+    else:
+        assert model.algebraic_loops or model.algebraics, "the test model must have a loop"
+    files = emit_acausal(graph)
+    y = run_rumoca(files, tmp_path / what, model.experiment)
+    compare(model, reference(model), y, 1e-4)
+
+
+def regenerate() -> None:
+    """Rewrite the golden files from the current emitters."""
+    GOLDEN.mkdir(exist_ok=True)
+    for stem in GOLDEN_MODELS:
+        path = ROOT / "corpus" / stem / f"{stem}.xml"
+        graph = read(path)
+        for form, files in (("acausal", emit_acausal(graph, source=path.name)),
+                            ("flat", modelica_equations.emit(analyze(graph), source=path.name))):
+            (text,) = files.values()
+            (GOLDEN / f"{stem}.{form}.mo").write_text(text, encoding="utf-8")
+
+
+def test_zz_report_speed(capsys):
+    with capsys.disabled():
+        for line in SPEED:
+            print("rumoca", line)
+
+
+if __name__ == "__main__":
+    import sys
+
+    if "--regen" in sys.argv:
+        regenerate()
