@@ -29,9 +29,33 @@ class Trajectory:
     limits: dict[float, dict[str, tuple[float, float]]] = field(default_factory=dict)
 
 
-def _lambdify(args, exprs):
+def _select(condlist, choicelist, default=np.nan):
+    """``numpy.select`` that also takes plain bools and numbers as conditions and choices."""
+    conds = [np.asarray(c, dtype=bool) for c in condlist]
+    choices = [np.asarray(c, dtype=float) for c in choicelist]
+    return np.select(conds, choices, default=default)
+
+
+def _lambdify(args, exprs, scalar: bool = False):
+    """Compile sympy expressions to a Python function of ``args``.
+
+    ``scalar`` functions use the math module: several times faster than
+    numpy on single numbers, which is what the solver passes.  A domain
+    error there (sqrt of a negative number) gives NaN, as numpy would.
+    """
     # dummify: symbols from the file never become identifiers in generated code.
-    return sympy.lambdify(args, exprs, modules="numpy", dummify=True, cse=not isinstance(exprs, list) or len(exprs) < 500)
+    cse = not isinstance(exprs, list) or len(exprs) < 500
+    if not scalar:
+        return sympy.lambdify(args, exprs, modules=[{"select": _select}, "numpy"],
+                              dummify=True, cse=cse)
+    fn = sympy.lambdify(args, exprs, modules=["math"], dummify=True, cse=cse)
+
+    def guarded(*values):
+        try:
+            return fn(*values)
+        except (ValueError, ZeroDivisionError, OverflowError):
+            return np.full(len(exprs), np.nan) if isinstance(exprs, list) else np.nan
+    return guarded
 
 
 class NumericModel:
@@ -50,13 +74,13 @@ class NumericModel:
         rates = [numeric(r) for r in model.derivatives] + [numeric(r) for r in extra_rates or []]
         self.n = len(self.xs)
         self.extra = len(extra_rates or [])
-        self._rates = _lambdify(args, rates)
-        self._outputs = _lambdify(args, [numeric(o.expr) for o in model.outputs])
+        self._rates = _lambdify(args, rates, scalar=True)
+        self._outputs = _lambdify(args, [numeric(o.expr) for o in model.outputs], scalar=True)
         self.x0 = np.array([float(s.initial.xreplace(subs)) for s in model.states]
                            + [0.0] * self.extra, dtype=float)
         if self.zs:
             residuals = [numeric(a.residual) for a in model.algebraics]
-            self._residual = _lambdify(args, residuals)
+            self._residual = _lambdify(args, residuals, scalar=True)
             jac = sympy.Matrix(residuals).jacobian(self.zs)
             self._rjac = _lambdify(args, jac)
             self.z = np.array([float(a.guess.xreplace(subs)) for a in model.algebraics])
@@ -64,6 +88,8 @@ class NumericModel:
             self.z = np.zeros(0)
         jac_x = sympy.Matrix(rates[: self.n]).jacobian(self.xs) if self.n <= 60 and not self.zs \
             else None
+        if jac_x is not None and jac_x.has(sympy.Derivative, sympy.DiracDelta, sympy.Subs):
+            jac_x = None  # floor(), mod() and friends: let the solver difference instead
         self._jac = _lambdify(args, jac_x) if jac_x is not None else None
 
     def solve_z(self, t: float, x) -> np.ndarray:
