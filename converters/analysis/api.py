@@ -23,6 +23,7 @@ from converters.analysis.model import (
     StateInfo,
     TimeEvent,
 )
+from converters.analysis.subs import replace
 from converters.errors import AnalysisError, BgError, Problem
 
 
@@ -126,7 +127,7 @@ def _package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMod
     rate_subs = {placeholder: sympy.diff(input_values[u], TIME)
                  for u, placeholder in input_rate_symbols().items() if u in input_values}
     def fix(e):
-        return e.xreplace(rate_subs) if rate_subs else e
+        return replace(e, rate_subs) if rate_subs else e
     states = tuple(
         StateInfo(name, sym, kind, init, element, bond,
                   flat.elements[element].description if element else

@@ -7,6 +7,7 @@ import sympy
 from converters.analysis.equations import _sgn_one_port, input_rate_symbols
 from converters.analysis.flatten import bond_symbol
 from converters.analysis.model import TIME, EnergyInfo
+from converters.analysis.subs import replace
 
 
 def energy_balance(analysis) -> EnergyInfo | None:
@@ -20,7 +21,7 @@ def energy_balance(analysis) -> EnergyInfo | None:
                  for sym, placeholder in input_rate_symbols().items() if sym == u.symbol}
 
     def fix(e):
-        return e.xreplace(rate_subs) if rate_subs else e
+        return replace(e, rate_subs) if rate_subs else e
 
     values = deriv.bond_values
     bonds_of: dict[str, list] = {}

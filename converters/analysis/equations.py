@@ -29,6 +29,7 @@ from converters.analysis.flatten import (
     signal_symbol,
 )
 from converters.analysis.model import TIME
+from converters.analysis.subs import replace
 from converters.analysis.symbolic import LocalSymbol
 from converters.errors import AnalysisError, Problem
 
@@ -153,7 +154,7 @@ class _Deriver:
                 subs[sym] = self.dependent_state(self.dependent_symbols[sym])
         if not subs:
             return expr
-        return expr.xreplace(subs)
+        return replace(expr, subs)
 
     def _define(self, var) -> sympy.Expr:
         kind, name = var
@@ -218,7 +219,7 @@ class _Deriver:
             expr = rhs
         else:
             expr = _solve_for(lhs - rhs, out_sym, el, text)
-        expr = self.resolve(expr.xreplace(local))
+        expr = self.resolve(replace(expr, local))
         leftover = [s for s in expr.free_symbols if isinstance(s, LocalSymbol)]
         if leftover:
             raise AnalysisError(Problem(
@@ -248,8 +249,8 @@ class _Deriver:
             q = local_symbol("q")
             if el.laws:
                 lhs, rhs, text = el.laws[0]
-                expr = _solve_for(lhs - rhs, q, el, text).xreplace({local_symbol("e"): e_in})
-                expr = self.resolve(expr)
+                expr = _solve_for(lhs - rhs, q, el, text)
+                expr = self.resolve(replace(expr, {local_symbol("e"): e_in}))
             else:
                 expr = el.attrs["c"] * e_in
         else:
@@ -257,8 +258,8 @@ class _Deriver:
             p = local_symbol("p")
             if el.laws:
                 lhs, rhs, text = el.laws[0]
-                expr = _solve_for(lhs - rhs, p, el, text).xreplace({local_symbol("f"): f_in})
-                expr = self.resolve(expr)
+                expr = _solve_for(lhs - rhs, p, el, text)
+                expr = self.resolve(replace(expr, {local_symbol("f"): f_in}))
             else:
                 expr = el.attrs["i"] * f_in
         self.dependent[el_id] = expr
@@ -362,7 +363,7 @@ class _Deriver:
                     subs[sym] = self.value(("e", spec[1].id))
                 else:
                     subs[sym] = spec[2] * self.value(("f", spec[1].id))
-        expr = self.resolve(expr.xreplace(subs))
+        expr = self.resolve(replace(expr, subs))
         if kind == "f":
             expr = sgn * expr
         return expr
@@ -480,12 +481,12 @@ def _linear_solve(eqs, unknowns):
 
 
 def _apply(deriv: Derivation, subs: dict, d: _Deriver) -> None:
-    deriv.rates = [r.xreplace(subs) for r in deriv.rates]
-    deriv.outputs = [(o, v.xreplace(subs)) for o, v in deriv.outputs]
-    deriv.algebraics = [(s, g.xreplace(subs), o, els) for s, g, o, els in deriv.algebraics]
+    deriv.rates = [replace(r, subs) for r in deriv.rates]
+    deriv.outputs = [(o, replace(v, subs)) for o, v in deriv.outputs]
+    deriv.algebraics = [(s, replace(g, subs), o, els) for s, g, o, els in deriv.algebraics]
     for k in list(d.dependent):
-        d.dependent[k] = d.dependent[k].xreplace(subs)
-    deriv.bond_values = {k: v.xreplace(subs) for k, v in deriv.bond_values.items()}
+        d.dependent[k] = replace(d.dependent[k], subs)
+    deriv.bond_values = {k: replace(v, subs) for k, v in deriv.bond_values.items()}
 
 
 def _solve_loops(d: _Deriver, deriv: Derivation) -> None:

@@ -15,6 +15,7 @@ import sympy
 
 from converters import expr as ex
 from converters.analysis.model import TIME, TimeEvent
+from converters.analysis.subs import piecewise
 from converters.errors import BgError, Problem
 from converters.ir import Loc
 
@@ -43,8 +44,8 @@ def table_expr(x: Sequence[float], y: Sequence[float], arg: sympy.Expr) -> sympy
         slope = (y1 - y0) / (x1 - x0)
         pieces.append((sympy.Float(y0) + sympy.Float(slope) * (arg - sympy.Float(x0)),
                        arg < x[k + 1]))
-    pieces.append((sympy.Float(y[-1]), True))
-    return sympy.Piecewise(*pieces)
+    pieces.append((sympy.Float(y[-1]), sympy.true))
+    return piecewise(pieces)
 
 
 @dataclass
@@ -166,7 +167,7 @@ class Converter:
             b = self.convert(node.args[2], text)
             self._numeric(a, node.args[1], text)
             self._numeric(b, node.args[2], text)
-            return sympy.Piecewise((a, cond), (b, True))
+            return piecewise([(a, cond), (b, sympy.true)])
         args = [self.convert(a, text) for a in node.args]
         for value, arg in zip(args, node.args):
             self._numeric(value, arg, text)
@@ -177,9 +178,9 @@ class Converter:
         if name == "atan2":
             return sympy.atan2(args[0], args[1])
         if name == "min":
-            return sympy.Min(args[0], args[1])
+            return sympy.Min(args[0], args[1], evaluate=False)
         if name == "max":
-            return sympy.Max(args[0], args[1])
+            return sympy.Max(args[0], args[1], evaluate=False)
         if name == "mod":
             return sympy.Mod(args[0], args[1])
         if name in ("step", "ramp", "pulse"):
