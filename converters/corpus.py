@@ -10,6 +10,7 @@ process, and so that a stage can be swapped without touching the runner.
 
 from __future__ import annotations
 
+import errno
 import importlib
 import json
 import os
@@ -96,8 +97,10 @@ def discover(root: str | os.PathLike) -> list[ModelSpec]:
         When ``root`` is not a readable directory.
     """
     root = Path(root)
+    if not root.exists():
+        raise FileNotFoundError(errno.ENOENT, "no such directory", str(root))
     if not root.is_dir():
-        raise NotADirectoryError(f"{root}: not a directory")
+        raise NotADirectoryError(errno.ENOTDIR, "not a directory", str(root))
     os.listdir(root)  # raises PermissionError early, with the path
     specs = []
     for folder, names in _walk(root):

@@ -86,7 +86,9 @@ class NumericModel:
             self.z = np.array([float(a.guess.xreplace(subs)) for a in model.algebraics])
         else:
             self.z = np.zeros(0)
-        jac_x = sympy.Matrix(rates[: self.n]).jacobian(self.xs) if self.n <= 60 and not self.zs \
+        # Rows for the energy integrals too: a Jacobian that leaves them out
+        # makes LSODA's corrector fail when their tolerance is tight.
+        jac_x = sympy.Matrix(rates).jacobian(self.xs) if self.n <= 60 and not self.zs \
             else None
         if jac_x is not None and jac_x.has(sympy.Derivative, sympy.DiracDelta, sympy.Subs):
             jac_x = None  # floor(), mod() and friends: let the solver difference instead
@@ -116,10 +118,10 @@ class NumericModel:
     def jacobian(self, t: float, x):
         """Return d(rates)/dx, or None when not available."""
         xs = x[: self.n]
-        jac = np.asarray(self._jac(t, *xs), dtype=float).reshape(self.n, self.n)
+        jac = np.asarray(self._jac(t, *xs), dtype=float).reshape(self.n + self.extra, self.n)
         if self.extra:
             full = np.zeros((self.n + self.extra, self.n + self.extra))
-            full[: self.n, : self.n] = jac
+            full[:, : self.n] = jac
             return full
         return jac
 
@@ -183,7 +185,11 @@ def reference(model: EquationModel, values: dict[str, float] | None = None,
     so that the energy balance can be checked.
     """
     t0 = time.perf_counter()
-    extra = [energy.supplied - energy.dissipated] if energy is not None else []
+    # Net supplied energy, and the throughput |supplied| + |dissipated| that
+    # scales the balance (a small net change can come from large flows).
+    extra = ([energy.supplied - energy.dissipated,
+              sympy.Abs(energy.supplied) + sympy.Abs(energy.dissipated)]
+             if energy is not None else [])
     numeric = NumericModel(model, values, extra)
     grid = model.experiment.grid()
     cuts = breakpoints(model, values)
@@ -217,5 +223,7 @@ def _energy_balance(model, energy, values, states, numeric) -> dict:
     h0 = float(fn(grid[0], *states[: numeric.n, 0]))
     h1 = float(fn(grid[-1], *states[: numeric.n, -1]))
     supplied_net = float(states[numeric.n, -1])
+    throughput = float(states[numeric.n + 1, -1])
     return {"stored_change": h1 - h0, "net_supplied": supplied_net,
-            "scale": max(abs(h1 - h0), abs(supplied_net), abs(h0), abs(h1), 1e-300)}
+            "scale": max(throughput, abs(h1 - h0), abs(supplied_net), abs(h0), abs(h1),
+                         1e-300)}

@@ -1,0 +1,188 @@
+"""The pre-commit hooks, through real ``pre-commit`` and real git.
+
+The hook source is a throw-away git repository holding a copy of this
+working tree (pre-commit clones hooks from a commit, and the tree here has
+uncommitted work).  pre-commit pip-installs it into its own virtualenv
+once per session; that needs PyPI for the dependencies and takes minutes.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT
+
+CORPUS = ROOT / "corpus"
+_IGNORE = shutil.ignore_patterns(".git", "__pycache__", ".venv", "*.egg-info", ".pytest_cache",
+                                 ".ruff_cache", "build", "dist")
+
+CONFLICT_JSON = """{
+  "bondgraph": 1,
+  "name": "two_sources",
+  "parameters": [{"name": "V", "value": 1.0}],
+  "elements": [
+    {"id": "SE1", "kind": "Se", "value": "V"},
+    {"id": "SE2", "kind": "Se", "value": "2*V"},
+    {"id": "J1", "kind": "J0"},
+    {"id": "R1", "kind": "R", "r": "1"}
+  ],
+  "bonds": [
+    {"id": 1, "from": "SE1", "to": "J1"},
+    {"id": 2, "from": "SE2", "to": "J1"},
+    {"id": 3, "from": "J1", "to": "R1"}
+  ]
+}
+"""
+
+
+def _env(home: Path) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONPATH", "VIRTUAL_ENV", "PRE_COMMIT_HOME") and not k.startswith("GIT_")}
+    # PYTHONPATH would let the hook import this tree instead of what pre-commit installed.
+    env.update(PRE_COMMIT_HOME=str(home), PRE_COMMIT_COLOR="never",
+               GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@example.org",
+               GIT_COMMITTER_NAME="t", GIT_COMMITTER_EMAIL="t@example.org",
+               GIT_CONFIG_NOSYSTEM="1", HOME=str(home.parent))
+    return env
+
+
+def _run(args: list[str], cwd: Path, env: dict[str, str], timeout: float = 600,
+         check: bool = False) -> subprocess.CompletedProcess:
+    proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{' '.join(args)} failed ({proc.returncode}):\n"
+                             f"{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def _git(cwd: Path, env: dict[str, str], *args: str) -> str:
+    return _run(["git", "-c", "commit.gpgsign=false", "-c", "init.defaultBranch=main", *args],
+                cwd, env, check=True).stdout.strip()
+
+
+def _pre_commit(cwd: Path, env: dict[str, str], *args: str,
+                timeout: float = 600) -> subprocess.CompletedProcess:
+    return _run([sys.executable, "-m", "pre_commit", *args], cwd, env, timeout)
+
+
+@pytest.fixture(scope="session")
+def pre_commit_home(tmp_path_factory) -> Path:
+    """One PRE_COMMIT_HOME for the session, so the hook environment is built once."""
+    try:
+        import pre_commit  # noqa: F401
+    except ImportError:
+        pytest.fail("pre-commit is not installed: pip install pre-commit "
+                    "(or pip install -e '.[test]')")
+    if shutil.which("git") is None:
+        pytest.fail("git is not installed: apt-get install git")
+    return tmp_path_factory.mktemp("pre-commit-home") / "cache"
+
+
+@pytest.fixture(scope="module")
+def consumer(tmp_path_factory, pre_commit_home) -> tuple[Path, dict[str, str]]:
+    """A git repository whose .pre-commit-config.yaml uses a committed copy of this tree."""
+    env = _env(pre_commit_home)
+    source = tmp_path_factory.mktemp("hook-source") / "bgconvert"
+    shutil.copytree(ROOT, source, ignore=_IGNORE)
+    _git(source, env, "init", "-q")
+    _git(source, env, "add", "-A")
+    _git(source, env, "commit", "-q", "-m", "snapshot for the pre-commit test")
+    sha = _git(source, env, "rev-parse", "HEAD")
+
+    repo = tmp_path_factory.mktemp("consumer") / "models"
+    repo.mkdir()
+    _git(repo, env, "init", "-q")
+    (repo / ".pre-commit-config.yaml").write_text(
+        f"repos:\n"
+        f"  - repo: {source}\n"
+        f"    rev: {sha}\n"
+        f"    hooks:\n"
+        f"      - id: bgconvert-validate\n"
+        f"      - id: bgconvert-verify\n"
+        f"        args: [--targets, python]\n", encoding="utf-8")
+    _git(repo, env, "add", ".pre-commit-config.yaml")
+    _git(repo, env, "commit", "-q", "-m", "config")
+    proc = _pre_commit(repo, env, "install-hooks", timeout=1800)
+    assert proc.returncode == 0, f"pre-commit could not install the hook:\n{proc.stdout}\n" \
+                                 f"{proc.stderr}"
+    proc = _pre_commit(repo, env, "install")
+    assert proc.returncode == 0, proc.stderr
+    return repo, env
+
+
+def _add_good(repo: Path, env: dict[str, str]) -> list[str]:
+    folder = repo / "rlc_series"
+    shutil.copytree(CORPUS / "rlc_series", folder, dirs_exist_ok=True)
+    (repo / "package.json").write_text('{"name": "not-a-model"}\n')  # must be skipped
+    (repo / "pom.xml").write_text("<project/>\n")  # likewise
+    files = ["rlc_series/rlc_series.xml", "rlc_series/expected.json", "package.json", "pom.xml"]
+    _git(repo, env, "add", *files)
+    return files
+
+
+def test_good_model_passes(consumer):
+    repo, env = consumer
+    files = _add_good(repo, env)
+    proc = _pre_commit(repo, env, "run", "bgconvert-validate", "--files", *files)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "Passed" in proc.stdout
+    proc = _run(["git", "commit", "-q", "-m", "good model"], repo, env)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_dangling_bond_is_blocked(consumer):
+    repo, env = consumer
+    text = (CORPUS / "rlc_series" / "rlc_series.xml").read_text()
+    bad = text.replace('<bond id="3" from="J1" to="I3"/>', '<bond id="3" from="J1" to="NOWHERE"/>')
+    assert bad != text
+    (repo / "dangling.xml").write_text(bad)
+    _git(repo, env, "add", "dangling.xml")
+    proc = _run(["git", "commit", "-m", "dangling bond"], repo, env)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0, out
+    assert "bgconvert validate" in out and "Failed" in out
+    line = 1 + bad[:bad.index('to="NOWHERE"')].count("\n")
+    assert f"dangling.xml:{line}:1: bond 3 to 'NOWHERE': there is no element 'NOWHERE'" in out, out
+    assert "exit code: 1" in out
+    _git(repo, env, "rm", "-q", "--cached", "dangling.xml")
+
+
+def test_causal_conflict_is_blocked(consumer):
+    repo, env = consumer
+    (repo / "conflict.json").write_text(CONFLICT_JSON)
+    _git(repo, env, "add", "conflict.json")
+    proc = _run(["git", "commit", "-m", "conflict"], repo, env)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0, out
+    assert "conflict.json:$.bonds[1]: causal conflict on bond 2" in out, out
+    _git(repo, env, "rm", "-q", "--cached", "conflict.json")
+
+
+def test_verify_hook_runs_in_manual_stage(consumer):
+    repo, env = consumer
+    files = _add_good(repo, env)
+    proc = _pre_commit(repo, env, "run", "bgconvert-verify", "--hook-stage", "manual",
+                       "--files", *files)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "bgconvert verify" in proc.stdout and "Passed" in proc.stdout
+
+
+def test_verify_hook_blocks_a_failing_target(consumer):
+    repo, env = consumer
+    folder = repo / "too_strict"
+    shutil.copytree(CORPUS / "rlc_series", folder)
+    sidecar = (folder / "expected.json").read_text()
+    (folder / "expected.json").write_text(
+        sidecar.replace('"rtol": 1e-06', '"rtol": 1e-30').replace('"atol": 1e-09', '"atol": 1e-300'))
+    assert "1e-30" in (folder / "expected.json").read_text()
+    proc = _pre_commit(repo, env, "run", "bgconvert-verify", "--hook-stage", "manual",
+                       "--files", "too_strict/rlc_series.xml")
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0, out
+    assert "too_strict/rlc_series.xml: verify: target python: fail" in out, out
