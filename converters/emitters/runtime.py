@@ -93,8 +93,41 @@ def _is_constant(entries, moving) -> bool:
     return all(not (e.free_symbols & moving) for _, _, e in entries)
 
 
+def _linear_form(s: Structure) -> bool:
+    """Fill A, B, C, D from the analysis' linear split (a tree walk, fast on large models)."""
+    from ..analysis.statespace import state_space
+
+    ss = state_space(s.model)
+    if ss is None:
+        return False
+    mats = []
+    moving = set(s.x) | set(s.u) | {TIME}
+    for mat in (ss.A, ss.B, ss.C, ss.D):
+        entries = [(i, j, e) for (i, j), e in sorted(mat.todok().items()) if e != 0]
+        if not _is_constant(entries, moving):
+            return False  # time-varying coefficients: not an LTI system
+        mats.append(entries)
+    s.linear = True
+    s.a, s.b, s.c, s.d = mats
+    s.fx = s.a
+    return True
+
+
+_CACHE: dict[int, tuple[EquationModel, Structure]] = {}
+
+
 def structure(model: EquationModel) -> Structure:
-    """Return the Jacobian entries and linear form of ``model``."""
+    """Return the Jacobian entries and linear form of ``model`` (cached per model object)."""
+    hit = _CACHE.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    s = _structure(model)
+    _CACHE.clear()  # keep one: emitters of one model run back to back
+    _CACHE[id(model)] = (model, s)
+    return s
+
+
+def _structure(model: EquationModel) -> Structure:
     s = Structure(
         model=model,
         x=[st.symbol for st in model.states],
@@ -103,6 +136,8 @@ def structure(model: EquationModel) -> Structure:
         p=[q.symbol for q in model.parameters],
     )
     f = list(model.derivatives)
+    if not s.z and _linear_form(s):
+        return s
     s.fx = _entries(f, s.x)
     if s.z:
         g = [a.residual for a in model.algebraics]

@@ -30,7 +30,8 @@ class BgOctavePrinter(OctaveCodePrinter):
     printmethod = "_bgoctave"
 
     def __init__(self, names: dict[sympy.Symbol, str]):
-        super().__init__({"inline": True})
+        # order="none": canonical arg order without the costly per-term sort.
+        super().__init__({"inline": True, "order": "none"})
         self.names = names
         self._not_supported = set()
         self._number_symbols = set()

@@ -25,7 +25,10 @@ class BgPythonPrinter(PythonCodePrinter):
     printmethod = "_bgpython"
 
     def __init__(self, names: dict[sympy.Symbol, str]):
-        super().__init__({"fully_qualified_modules": True, "standard": "python3"})
+        # order="none" prints args in sympy's canonical order, skipping the
+        # per-term sort that dominates printing time on large models.
+        super().__init__({"fully_qualified_modules": True, "standard": "python3",
+                          "order": "none"})
         self.names = names
         # doprint() creates these; print_expr() bypasses doprint for speed.
         self._not_supported = set()
