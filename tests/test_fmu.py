@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import shutil
 import zipfile
 from pathlib import Path
@@ -336,42 +335,7 @@ def test_fmu_sources_rebuild(tmp_path):
 
 
 # ---- corpus --------------------------------------------------------------------------
-
-
-def _corpus_files():
-    out = []
-    for folder in sorted((ROOT / "corpus").glob("*/")):
-        for path in sorted(folder.iterdir()):
-            if path.suffix in (".xml", ".json") and path.name != "expected.json":
-                out.append(path)
-    return out
-
-
-def _read(path: Path):
-    data = path.read_bytes()
-    if path.suffix == ".xml":
-        from converters.io.xml_format import read_xml
-
-        return read_xml(data, path.name)
-    from converters.io.json_format import read_json
-
-    return read_json(data, path.name)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("path", _corpus_files(), ids=lambda p: p.parent.name)
-def test_fmu_corpus(path):
-    _need_tools()
-    from converters.analysis import analyze
-
-    model = analyze(_read(path))
-    data = _emit(model, source=path.name)
-    assert fmu_runner.validate(data) == []
-    expected = json.loads((path.parent / "expected.json").read_text())
-    tol = expected.get("tolerance", {})
-    rtol, atol = float(tol.get("rtol", 1e-6)), float(tol.get("atol", 1e-9))
-    # abstol = rtol * nominal (atol/rtol of the model): tighten both for the comparison.
-    t, got = fmu_runner.simulate(data, rtol=min(model.experiment.rtol, 1e-10))
-    ref_t, ref = reference(model)
-    _compare(model, t, got, ref_t, ref, rtol=max(rtol, 1e-6) * 10, atol=max(atol, 1e-9) * 10)
+# Every corpus model is exported, validated, simulated in fmpy and compared with the
+# verifier's reference by `bgconvert check corpus` (scripts/test.sh), which runs all
+# targets from one reference; it is not repeated here.
 

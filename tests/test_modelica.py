@@ -8,9 +8,7 @@ integrated piecewise between the analysis breakpoints).
 
 from __future__ import annotations
 
-import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -40,8 +38,6 @@ from converters.io.xml_format import read_xml
 from converters.printing.modelica import modelica_code
 
 ROOT = Path(__file__).resolve().parents[1]
-CORPUS = sorted(p for p in (ROOT / "corpus").glob("*/*") if p.suffix in (".xml", ".json")
-                and p.name != "expected.json")
 GOLDEN = Path(__file__).parent / "golden_modelica"
 GOLDEN_MODELS = ("dc_motor", "opamp_charge_amp", "piezo_accelerometer")
 SPEED: list[str] = []
@@ -145,15 +141,6 @@ def compare(model, y_ref, y, tol):
         assert err <= tol, f"output {out.name}: error {err:.3g} of its range exceeds {tol}"
         worst = max(worst, err)
     return worst
-
-
-def tolerance(path: Path) -> float:
-    """Return the comparison tolerance (relative to output range) of a corpus model."""
-    sidecar = path.parent / "expected.json"
-    tol = json.loads(sidecar.read_text())["tolerance"] if sidecar.exists() else {}
-    # rumoca's BDF and scipy's Radau each meet rtol locally; the global error of
-    # both is a small multiple of it.
-    return max(1e-4, 100 * float(tol.get("rtol", 1e-6)))
 
 
 # ------------------------------------------------------------------ printer
@@ -312,19 +299,9 @@ def test_acausal_naming_safety(name, pname, eid, tmp_path):
 
 
 # ------------------------------------------------------------------- corpus
-
-@pytest.mark.slow
-@pytest.mark.parametrize("path", CORPUS, ids=[p.stem for p in CORPUS])
-@pytest.mark.parametrize("form", ["acausal", "flat"])
-def test_corpus_in_rumoca(path, form, tmp_path):
-    graph = read(path)
-    model = analyze(graph)
-    files = emit_acausal(graph, source=path.name) if form == "acausal" else \
-        modelica_equations.emit(model, source=path.name)
-    started = time.perf_counter()
-    y = run_rumoca(files, tmp_path / f"{path.stem}-{form}", model.experiment)
-    SPEED.append(f"{path.stem} {form}: total {time.perf_counter() - started:.3f} s")
-    compare(model, reference(model), y, tolerance(path))
+# Every corpus model, in both forms, is loaded, checked for balance, simulated in
+# rumoca and compared with the verifier's reference by `bgconvert check corpus`
+# (scripts/test.sh); it is not repeated here.
 
 
 @pytest.mark.parametrize("stem", GOLDEN_MODELS)
@@ -392,12 +369,6 @@ def regenerate() -> None:
                             ("flat", modelica_equations.emit(analyze(graph), source=path.name))):
             (text,) = files.values()
             (GOLDEN / f"{stem}.{form}.mo").write_text(text, encoding="utf-8")
-
-
-def test_zz_report_speed(capsys):
-    with capsys.disabled():
-        for line in SPEED:
-            print("rumoca", line)
 
 
 if __name__ == "__main__":
