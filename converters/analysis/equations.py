@@ -481,8 +481,16 @@ def _linear_solve(eqs, unknowns):
 
 
 def _apply(deriv: Derivation, subs: dict, d: _Deriver) -> None:
-    deriv.rates = [replace(r, subs) for r in deriv.rates]
-    deriv.outputs = [(o, replace(v, subs)) for o, v in deriv.outputs]
+    touched = set(subs)
+
+    def tidy(old, new):
+        if old.free_symbols & touched and sympy.count_ops(new) < 150 \
+                and not new.has(sympy.Piecewise):
+            return sympy.cancel(new)
+        return new
+
+    deriv.rates = [tidy(r, replace(r, subs)) for r in deriv.rates]
+    deriv.outputs = [(o, tidy(v, replace(v, subs))) for o, v in deriv.outputs]
     deriv.algebraics = [(s, replace(g, subs), o, els) for s, g, o, els in deriv.algebraics]
     for k in list(d.dependent):
         d.dependent[k] = replace(d.dependent[k], subs)
