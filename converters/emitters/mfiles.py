@@ -31,7 +31,7 @@ LOCALS = (
     "unique", "sort", "isfield", "fieldnames", "setdiff", "ismember", "full", "issparse",
     "eig", "real", "isfinite", "norm", "sprintf", "strjoin", "num2str", "rmfield", "nnz",
     "ceil", "char", "numel", "iscell", "class", "isstruct", "stiff", "o", "true", "size",
-    "lsode_options", "native2unicode", "uint8", "ode45", "ode15s", "odeset", "linspace", "fprintf", "fopen", "fclose",
+    "lsode_options", "err", "ode23s", "near", "xr", "native2unicode", "uint8", "ode45", "ode15s", "odeset", "linspace", "fprintf", "fopen", "fclose",
 )
 
 _SUFFIXES = ("simulate", "rhs", "params", "outputs", "inputs", "jacobian", "initial",
@@ -102,7 +102,9 @@ class MFiles:
     # -- dialect -------------------------------------------------------
     def end(self, kind: str) -> str:
         """Return the terminator of a block (``function``, ``if``, ``for``, ``while``)."""
-        return f"end{kind}" if self.oct else "end"
+        if not self.oct:
+            return "end"
+        return "end_try_catch" if kind == "try" else f"end{kind}"
 
     def comment(self, text: str | None) -> str:
         return f"{self.c} {comment_text(text, self.dialect)}".rstrip()
@@ -361,7 +363,9 @@ class MFiles:
             "if nargin < 2", f"  p = {fn['params']}();", ei,
             f"t0 = {float(e.start)!r};", f"t1 = {float(e.stop)!r};", f"npts = {int(e.points)};",
             f"rtol = {float(e.rtol)!r};", f"atol = {float(e.atol)!r};",
-            "tt = linspace(t0, t1, npts).';",
+            self.comment("The grid as numpy.linspace builds it, so every target samples the same instants."),
+            "tt = t0 + (0:npts - 1).' * ((t1 - t0) / max(npts - 1, 1));",
+            "tt(end) = t1;",
             f"x0 = {fn['initial']}(p);",
             "n = numel(x0);",
         ]
@@ -376,8 +380,13 @@ class MFiles:
                              f"{STIFF_RATIO:g}; same rule as the Python target."),
                 f"stiff = n > {LARGE};",
                 "if ~stiff && n > 0",
-                f"  ev = eig(full({fn['jacobian']}(t0, x0, p)));",
-                f"  stiff = any(~isfinite(ev)) || max(abs(real(ev))) * (t1 - t0) > {STIFF_RATIO!r};",
+                f"  J = full({fn['jacobian']}(t0, x0, p));",
+                "  if all(isfinite(J(:)))",
+                "    ev = eig(J);",
+                f"    stiff = max(abs(real(ev))) * (t1 - t0) > {STIFF_RATIO!r};",
+                "  else",
+                "    stiff = true;",
+                "  " + ei,
                 ei,
             ]
         body += [
@@ -422,12 +431,17 @@ class MFiles:
                 "    [~, xk] = ode15s(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, opts);",
                 "    xk = xk(keep, :);",
                 "  else",
-                "    [xk, istate, msg] = lsode({@(x, t) f(min(max(t, lo), hi), x), "
-                + ("@(x, t) full(A)" if lin else f"@(x, t) full({jac_expr})") + "}, x0, [a; te]);",
-                "    if istate ~= 2",
-                "      error('bgconvert:lsode', 'lsode failed on [%g, %g]: %s', a, b, msg);",
+                "    " + self.comment("lsode refuses output times within round-off of the start."),
+                "    near = (te - a) <= 1e-12 * max(1, abs(a));",
+                "    xk = repmat(x0.', numel(te), 1);",
+                "    if any(~near)",
+                "      [xr, istate, msg] = lsode({@(x, t) f(min(max(t, lo), hi), x), "
+                + ("@(x, t) full(A)" if lin else f"@(x, t) full({jac_expr})") + "}, x0, [a; te(~near)]);",
+                "      if istate ~= 2",
+                "        error('bgconvert:lsode', 'lsode failed on [%g, %g]: %s', a, b, msg);",
+                "      " + ei,
+                "      xk(~near, :) = xr(2:end, :);",
                 "    " + ei,
-                "    xk = xk(2:end, :);",
                 "  " + ei,
             ]
         else:
@@ -442,7 +456,13 @@ class MFiles:
                 "    " + self.comment("A tiny first step: Octave's ode15s (IDA) fails on fast initial transients otherwise."),
                 "    o = odeset(opts, 'InitialStep', 1e-10 * (b - a), 'Jacobian', "
                 + ("A" if lin else f"@(t, x) {jac_expr}") + ");",
-                "    [~, xk] = ode15s(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, o);",
+                "    try",
+                "      [~, xk] = ode15s(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, o);",
+                "    catch err",
+                "      " + self.comment("Octave's ode15s (IDA) can fail where MATLAB's does not."),
+                "      warning('bgconvert:ode15s', 'ode15s failed (%s); retrying with ode23s', err.message);",
+                "      [~, xk] = ode23s(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, o);",
+                "    " + self.end("try"),
                 "  else",
                 "    [~, xk] = ode45(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, opts);",
                 "  " + ei,

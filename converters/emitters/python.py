@@ -377,9 +377,9 @@ class _PyModule:
             f"{_IND * 2}return 'LSODA'",
             f"{_IND}_j = jac(t0, x0)",
             f"{_IND}_j = _j.toarray() if scipy.sparse.issparse(_j) else np.atleast_2d(_j)",
-            f"{_IND}_ev = np.linalg.eigvals(_j)",
-            f"{_IND}if not np.all(np.isfinite(_ev)):",
+            f"{_IND}if not np.all(np.isfinite(_j)):",
             f"{_IND * 2}return 'Radau'",
+            f"{_IND}_ev = np.linalg.eigvals(_j)",
             f"{_IND}return 'Radau' if np.max(np.abs(_ev.real)) * span > _STIFF_RATIO else 'LSODA'",
         )
         self.function(

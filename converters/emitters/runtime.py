@@ -74,6 +74,12 @@ def _clean(expr):
             return sympy.diff(inner.args[0], *d.variables)
         return sympy.Integer(0)
 
+    def fix_subs(sb):
+        # The chain rule through floor(g(x)) etc. gives Subs(Derivative(floor(xi), xi), xi, g).
+        inner = sb.expr.replace(lambda e: isinstance(e, sympy.Derivative), fix)
+        return inner.subs(dict(zip(sb.variables, sb.point, strict=True)))
+
+    expr = expr.replace(lambda e: isinstance(e, sympy.Subs), fix_subs)
     return expr.replace(lambda e: isinstance(e, sympy.Derivative), fix)
 
 
