@@ -190,21 +190,27 @@ def analyzed(path: Path):
     return analyze(detect_reader(str(path), data)(data, path.name))
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("path", CORPUS, ids=[p.name for p in CORPUS])
-def test_corpus_model_runs_in_every_target(path, tmp_path):
-    from converters.emitters import python as pyemit
+def test_corpus_model_emits_stably_in_matlab_syntax(path):
+    """Every corpus model: emitting twice gives the same text, and MATLAB output stays MATLAB.
 
+    Running each target and comparing it with the reference is the job of
+    ``bgconvert check corpus`` (scripts/test.sh), which does it once for all targets.
+    """
+    from converters.emitters import modelica, modelica_equations
+    from converters.emitters import python as pyemit
+    from converters.formats import detect_reader
+
+    data = path.read_bytes()
+    graph = detect_reader(str(path), data)(data, path.name)
     model = analyzed(path)
-    files = pyemit.emit(model, source=path.name)
-    assert pyemit.emit(model, source=path.name) == files
-    pyheader, pydata = read_csv(run_python(model, tmp_path / "py"))
-    for dialect, mod in EMITTERS.items():
-        mfiles = mod.emit(model, source=path.name)
-        if dialect == "matlab":
-            for name, text in mfiles.items():
+    emitters = {"python": pyemit.emit, **{d: m.emit for d, m in EMITTERS.items()},
+                "modelica-equations": modelica_equations.emit}
+    for target, emit in emitters.items():
+        first = emit(model, source=path.name)
+        assert emit(analyzed(path), source=path.name) == first, f"{target} is not stable"
+        if target == "matlab":
+            for name, text in first.items():
                 assert matlab_violations(name, text) == []
-        header, data = read_csv(run_m(mfiles, tmp_path / dialect))
-        assert header == pyheader
-        err = range_error(pydata[:, 0], pydata[:, 1:], data[:, 0], data[:, 1:])
-        assert err < 1e-3, f"{dialect} differs from python by {err:.3g} of the range"
+    acausal = modelica.emit_acausal(graph, source=path.name)
+    assert modelica.emit_acausal(graph, source=path.name) == acausal

@@ -9,6 +9,7 @@ import sympy
 
 from converters import ir
 from converters.analysis.causality import Causality, assign_causality
+from converters.analysis.derivative import derivative
 from converters.analysis.equations import Derivation, derive, input_rate_symbols, run_deep
 from converters.analysis.flatten import FlatGraph, input_symbol
 from converters.analysis.flatten import flatten as _flatten
@@ -124,7 +125,7 @@ def _package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMod
             input_values[sym] = value
     # du/dt placeholders (derivative causality next to a source) become the
     # derivative of the source's time course.
-    rate_subs = {placeholder: sympy.diff(input_values[u], TIME)
+    rate_subs = {placeholder: derivative(input_values[u], TIME)
                  for u, placeholder in input_rate_symbols().items() if u in input_values}
     def fix(e):
         return replace(e, rate_subs) if rate_subs else e

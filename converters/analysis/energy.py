@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sympy
 
+from converters.analysis.derivative import derivative
 from converters.analysis.equations import _sgn_one_port, input_rate_symbols
 from converters.analysis.flatten import bond_symbol
 from converters.analysis.model import TIME, EnergyInfo
@@ -16,7 +17,7 @@ def energy_balance(analysis) -> EnergyInfo | None:
     Computed on demand (the verifier's cross-check): it touches every bond.
     """
     flat, deriv = analysis.flat, analysis.derivation
-    rate_subs = {placeholder: sympy.diff(u.value, TIME)
+    rate_subs = {placeholder: derivative(u.value, TIME)
                  for u in analysis.model.inputs
                  for sym, placeholder in input_rate_symbols().items() if sym == u.symbol}
 

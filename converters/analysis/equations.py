@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import sympy
 
 from converters.analysis.causality import Causality
+from converters.analysis.derivative import derivative
 from converters.analysis.flatten import (
     FlatBond,
     FlatElement,
@@ -468,7 +469,7 @@ def _linear_solve(eqs, unknowns):
     usyms = set(unknowns)
     for e in eqs:
         for u in unknowns:
-            if sympy.diff(e, u).free_symbols & usyms:
+            if derivative(e, u).free_symbols & usyms:
                 return None
     try:
         mat, vec = sympy.linear_eq_to_matrix([sympy.expand(e) for e in eqs], unknowns)
@@ -539,12 +540,12 @@ def _eliminate_derivative(d: _Deriver, deriv: Derivation) -> None:
     unknowns = []
     for el_id, z in d.rate_symbols.items():
         q_dep = d.dependent_state(el_id)
-        total = sympy.diff(q_dep, TIME)
+        total = derivative(q_dep, TIME)
         for x in q_dep.free_symbols:
             if x in rate_of:
-                total += sympy.diff(q_dep, x) * rate_of[x]
+                total += derivative(q_dep, x) * rate_of[x]
             elif x in input_rates:
-                total += sympy.diff(q_dep, x) * _input_rate_symbol(x)
+                total += derivative(q_dep, x) * _input_rate_symbol(x)
         eqs.append(z - total)
         unknowns.append(z)
     alg_syms = {s for s, *_ in deriv.algebraics}

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
+from converters.analysis.derivative import derivative
 from converters.analysis.model import LAPLACE, TIME, EquationModel
 
 #: Past this many states, transfer functions are computed numerically.
@@ -247,7 +248,7 @@ def linearize(model: EquationModel, x0=None, u0=None, t0: float | None = None,
         for i, e in enumerate(exprs):
             for j, v in enumerate(wrt):
                 if v in e.free_symbols:
-                    mat[i, j] = float(sympy.diff(e, v).xreplace(point))
+                    mat[i, j] = float(derivative(e, v).xreplace(point))
         return mat
 
     f = list(model.derivatives)

@@ -26,6 +26,7 @@ from lxml import etree
 from sympy.core.relational import Relational
 
 from converters import __version__
+from converters.analysis.derivative import derivative
 from converters.analysis.model import TIME, EquationModel
 from converters.errors import ToolMissing
 from converters.printing.c import MATH_MACROS, StoragePrinter
@@ -331,7 +332,7 @@ def _jacobian(lay: _Layout) -> list[str]:
     for i, a in enumerate(m.algebraics):
         g = sympy.sympify(a.residual)
         for sym in sorted(g.free_symbols & set(zs), key=lambda s: zs[s]):
-            d = g.diff(sym)
+            d = derivative(g, sym)
             if d != 0:
                 body.append(_assign(lay.print_all, f"J[{i * n + zs[sym]}]", d))
     return body

@@ -26,6 +26,7 @@ LOCALS = (
     "D", "sys", "G", "dx", "y", "u", "z", "zlast", "g", "Gz", "dz", "it", "starts", "s",
     "header", "csvpath", "istate", "msg", "w", "per", "t0", "t1", "npts", "rtol", "atol",
     "names", "unknown", "fields", "fx", "fz", "gx", "gz", "bg_field", "bg_periodic", "zz",
+    "bg_if", "NaN",
     "ok", "nz", "Bm", "span", "mid", "default", "name", "out", "width", "period", "ny",
     "control", "isoctave", "OCTAVE_VERSION", "pkg", "warning", "odeget", "strcmp", "repmat",
     "unique", "sort", "isfield", "fieldnames", "setdiff", "ismember", "full", "issparse",
@@ -164,6 +165,9 @@ class MFiles:
         lines += [self.end("function")]
         for sub in extra:
             lines += [""] + list(sub)
+        if any("bg_if(" in ln for ln in lines):
+            lines += ["", "function v = bg_if(c, a, b)", "  if c", "    v = a;", "  else",
+                      "    v = b;", "  " + self.end("if"), self.end("function")]
         return f"{name}.m", "\n".join(lines) + "\n"
 
     # -- files ---------------------------------------------------------

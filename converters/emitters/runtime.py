@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import sympy
 
+from ..analysis.derivative import derivative
 from ..analysis.model import TIME, EquationModel
 
 #: Above this many states the targets use sparse matrices and a BDF method.
@@ -89,7 +90,7 @@ def _entries(exprs, syms) -> list[Entry]:
     for i, e in enumerate(exprs):
         hit = sorted(index[s] for s in e.free_symbols if s in index)
         for j in hit:
-            d = _clean(sympy.diff(e, syms[j]))
+            d = _clean(derivative(e, syms[j]))
             if d != 0:
                 out.append((i, j, d))
     return out

@@ -68,6 +68,18 @@ class BgOctavePrinter(OctaveCodePrinter):
         x, y = (self._print(a) for a in expr.args)
         return f"(({x}) - ({y}).*floor(({x})./({y})))"
 
+    def _print_Piecewise(self, expr):
+        # sympy's inline form, cond.*a + ~cond.*b, turns an Inf or NaN in the
+        # branch not taken into NaN (0*Inf); bg_if() only selects.  The
+        # emitter appends bg_if as a local function wherever it is used.
+        pieces = list(expr.args)
+        value, cond = pieces[-1]
+        text = self._print(value) if cond == sympy.true else \
+            f"bg_if({self._print(cond)}, {self._print(value)}, NaN)"
+        for value, cond in reversed(pieces[:-1]):
+            text = f"bg_if({self._print(cond)}, {self._print(value)}, {text})"
+        return text
+
     def _print_Heaviside(self, expr):
         # heaviside() needs the Symbolic Math Toolbox in MATLAB.
         arg = self._print(expr.args[0])

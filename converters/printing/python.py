@@ -61,6 +61,23 @@ class BgPythonPrinter(PythonCodePrinter):
         x, y = (self._print(a) for a in expr.args)
         return f"(({x}) - ({y})*math.floor(({x})/({y})))"
 
+    def _print_Piecewise(self, expr):
+        # Nested conditional expressions, printed as they stand: sympy's own
+        # version first folds conditions that hold a Piecewise (ITE) with
+        # simplify_logic, which takes minutes on an engine model.
+        pieces = list(expr.args)
+        value, cond = pieces[-1]
+        text = f"({self._print(value)})" if cond == sympy.true else \
+            f"(({self._print(value)}) if {self._print(cond)} else math.nan)"
+        for value, cond in reversed(pieces[:-1]):
+            # A conditional expression binds loosest of all: the condition needs no parentheses.
+            text = f"(({self._print(value)}) if {self._print(cond)} else {text})"
+        return text
+
+    def _print_ITE(self, expr):
+        cond, a, b = (self._print(arg) for arg in expr.args)
+        return f"(({a}) if ({cond}) else ({b}))"
+
     def _print_Heaviside(self, expr):
         # Jacobians of Min/Max hold Heaviside; H(0) = 1/2 as in sympy.
         arg = self._print(expr.args[0])

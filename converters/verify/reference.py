@@ -15,6 +15,7 @@ import sympy
 from scipy.integrate import solve_ivp
 
 from converters.analysis.api import breakpoints, parameter_substitution
+from converters.analysis.derivative import derivative
 from converters.analysis.model import TIME, EnergyInfo, EquationModel
 
 
@@ -81,15 +82,15 @@ class NumericModel:
         if self.zs:
             residuals = [numeric(a.residual) for a in model.algebraics]
             self._residual = _lambdify(args, residuals, scalar=True)
-            jac = sympy.Matrix(residuals).jacobian(self.zs)
+            jac = sympy.Matrix([[derivative(g, z) for z in self.zs] for g in residuals])
             self._rjac = _lambdify(args, jac)
             self.z = np.array([float(a.guess.xreplace(subs)) for a in model.algebraics])
         else:
             self.z = np.zeros(0)
         # Rows for the energy integrals too: a Jacobian that leaves them out
         # makes LSODA's corrector fail when their tolerance is tight.
-        jac_x = sympy.Matrix(rates).jacobian(self.xs) if self.n <= 60 and not self.zs \
-            else None
+        jac_x = sympy.Matrix([[derivative(r, x) for x in self.xs] for r in rates]) \
+            if self.n <= 60 and not self.zs else None
         if jac_x is not None and jac_x.has(sympy.Derivative, sympy.DiracDelta, sympy.Subs):
             jac_x = None  # floor(), mod() and friends: let the solver difference instead
         self._jac = _lambdify(args, jac_x) if jac_x is not None else None

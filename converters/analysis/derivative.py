@@ -1,0 +1,72 @@
+"""Partial derivatives that keep conditionals as they are.
+
+``sympy.diff`` rebuilds every ``Piecewise`` it differentiates through its
+evaluating constructor, which rewrites conditions that hold another
+Piecewise (a table lookup in a valve law) and solves them as sets: minutes
+on an engine model.  This walk differentiates branch by branch, builds the
+result unevaluated, and gives the almost-everywhere derivative of the
+step-like functions (floor, ceiling, sign: 0; Mod: that of its first
+argument), so Jacobians never hold unevaluated ``Derivative`` objects.
+"""
+
+from __future__ import annotations
+
+import sympy
+from sympy.core.relational import Relational
+from sympy.logic.boolalg import Boolean
+
+from converters.analysis.subs import piecewise
+
+_FLAT = (sympy.floor, sympy.ceiling, sympy.sign)
+
+
+def derivative(expr, x: sympy.Symbol):
+    """Return d(expr)/dx."""
+    memo: dict = {}
+
+    def d(e):
+        if x not in e.free_symbols:
+            return sympy.Integer(0)
+        found = memo.get(e)
+        if found is not None:
+            return found
+        if e == x:
+            out = sympy.Integer(1)
+        elif isinstance(e, sympy.Piecewise):
+            out = piecewise([(d(p.expr), p.cond) for p in e.args])
+        elif e.is_Add:
+            out = sympy.Add(*[d(a) for a in e.args])
+        elif e.is_Mul:
+            args = e.args
+            terms = []
+            for i, a in enumerate(args):
+                da = d(a)
+                if da != 0:
+                    terms.append(sympy.Mul(*(args[:i] + (da,) + args[i + 1:])))
+            out = sympy.Add(*terms)
+        elif e.is_Pow:
+            base, exp = e.args
+            if x not in exp.free_symbols:
+                out = exp * base ** (exp - 1) * d(base)
+            else:
+                out = e * (d(exp) * sympy.log(base) + exp * d(base) / base)
+        elif isinstance(e, _FLAT):
+            out = sympy.Integer(0)
+        elif isinstance(e, sympy.Mod):
+            a, b = e.args
+            out = d(a) - sympy.floor(a / b) * d(b)
+        elif isinstance(e, (Relational, Boolean)) and not isinstance(e, sympy.Expr):
+            out = sympy.Integer(0)
+        elif isinstance(e, sympy.Function) or isinstance(e, (sympy.Min, sympy.Max)):
+            terms = []
+            for i, a in enumerate(e.args):
+                da = d(a)
+                if da != 0:
+                    terms.append(e.fdiff(i + 1) * da)
+            out = sympy.Add(*terms)
+        else:
+            out = sympy.diff(e, x)
+        memo[e] = out
+        return out
+
+    return d(sympy.sympify(expr))
