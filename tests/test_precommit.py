@@ -8,6 +8,7 @@ once per session; that needs PyPI for the dependencies and takes minutes.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -177,10 +178,9 @@ def test_verify_hook_blocks_a_failing_target(consumer):
     repo, env = consumer
     folder = repo / "too_strict"
     shutil.copytree(CORPUS / "rlc_series", folder)
-    sidecar = (folder / "expected.json").read_text()
-    (folder / "expected.json").write_text(
-        sidecar.replace('"rtol": 1e-06', '"rtol": 1e-30').replace('"atol": 1e-09', '"atol": 1e-300'))
-    assert "1e-30" in (folder / "expected.json").read_text()
+    sidecar = json.loads((folder / "expected.json").read_text())
+    sidecar["tolerance"] = {"rtol": 1e-30, "atol": 1e-300}
+    (folder / "expected.json").write_text(json.dumps(sidecar))
     proc = _pre_commit(repo, env, "run", "bgconvert-verify", "--hook-stage", "manual",
                        "--files", "too_strict/rlc_series.xml")
     out = proc.stdout + proc.stderr

@@ -119,7 +119,9 @@ class NumericModel:
     def jacobian(self, t: float, x):
         """Return d(rates)/dx, or None when not available."""
         xs = x[: self.n]
-        jac = np.asarray(self._jac(t, *xs), dtype=float).reshape(self.n + self.extra, self.n)
+        # numpy's select evaluates every branch; a branch not taken may divide by zero.
+        with np.errstate(all="ignore"):
+            jac = np.asarray(self._jac(t, *xs), dtype=float).reshape(self.n + self.extra, self.n)
         if self.extra:
             full = np.zeros((self.n + self.extra, self.n + self.extra))
             full[:, : self.n] = jac
