@@ -13,12 +13,14 @@ import re
 import sympy
 from sympy.printing.octave import OctaveCodePrinter
 
+from converters.printing.mapped import MappedNamesMixin
+
 #: Text that Octave accepts and MATLAB does not.
 OCTAVE_ONLY = re.compile(r'!|#|"|\+\+|--|\+=|-=|\*=|/=|\bendfunction\b|\bendif\b|\bendfor\b'
                          r'|\bendwhile\b|\bprintf\b|\bunwind_protect\b')
 
 
-class BgOctavePrinter(OctaveCodePrinter):
+class BgOctavePrinter(MappedNamesMixin, OctaveCodePrinter):
     """Print sympy expressions as Octave/MATLAB scalar code.
 
     Parameters
@@ -32,29 +34,7 @@ class BgOctavePrinter(OctaveCodePrinter):
     def __init__(self, names: dict[sympy.Symbol, str]):
         # order="none": canonical arg order without the costly per-term sort.
         super().__init__({"inline": True, "order": "none"})
-        self.names = names
-        self._not_supported = set()
-        self._number_symbols = set()
-
-    def print_expr(self, expr) -> str:
-        """Return the text of one scalar expression."""
-        text = self._print(sympy.sympify(expr))
-        if self._not_supported:
-            bad = ", ".join(sorted(str(e) for e in self._not_supported))
-            self._not_supported.clear()
-            raise ValueError(f"cannot print for {type(self).__name__}: {bad}")
-        return text
-
-    def _print_Symbol(self, expr):
-        try:
-            return self.names[expr]
-        except KeyError:
-            raise KeyError(f"symbol {expr.name!r} has no identifier") from None
-
-    _print_Dummy = _print_Symbol
-
-    def _print_Float(self, expr):
-        return repr(float(expr))
+        self._init_mapped(names)
 
     def _print_Relational(self, expr):
         op = "~=" if expr.rel_op == "!=" else expr.rel_op

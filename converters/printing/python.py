@@ -12,8 +12,10 @@ from __future__ import annotations
 import sympy
 from sympy.printing.pycode import PythonCodePrinter
 
+from converters.printing.mapped import MappedNamesMixin
 
-class BgPythonPrinter(PythonCodePrinter):
+
+class BgPythonPrinter(MappedNamesMixin, PythonCodePrinter):
     """Print sympy expressions as scalar Python using ``math``.
 
     Parameters
@@ -29,31 +31,7 @@ class BgPythonPrinter(PythonCodePrinter):
         # per-term sort that dominates printing time on large models.
         super().__init__({"fully_qualified_modules": True, "standard": "python3",
                           "order": "none"})
-        self.names = names
-        # doprint() creates these; print_expr() bypasses doprint for speed.
-        self._not_supported = set()
-        self._number_symbols = set()
-
-    def print_expr(self, expr) -> str:
-        """Return the Python text of one scalar expression."""
-        text = self._print(sympy.sympify(expr))
-        if self._not_supported:
-            bad = ", ".join(sorted(str(e) for e in self._not_supported))
-            self._not_supported.clear()
-            raise ValueError(f"cannot print in Python: {bad}")
-        return text
-
-    def _print_Symbol(self, expr):
-        try:
-            return self.names[expr]
-        except KeyError:
-            raise KeyError(f"symbol {expr.name!r} has no Python identifier") from None
-
-    _print_Dummy = _print_Symbol
-
-    def _print_Float(self, expr):
-        # repr round-trips the double; sympy's default prints 15 digits only.
-        return repr(float(expr))
+        self._init_mapped(names)
 
     def _print_Mod(self, expr):
         # Spelled out so every target rounds alike: Python's % is exact, MATLAB's
