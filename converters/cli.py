@@ -15,13 +15,15 @@ import sys
 from collections.abc import Callable
 
 from converters import __version__
-from converters.errors import BgError, Problem
+from converters.errors import BgError, Problem, ToolMissing
 from converters.io import MAX_BYTES
 from converters.ir import BondGraph, Loc
 
 EXIT_OK = 0
 EXIT_VERIFY_FAILED = 1
 EXIT_BAD_INPUT = 2
+#: A bug in bgconvert or a tool it needs that is missing (sysexits' EX_SOFTWARE).
+EXIT_INTERNAL = 70
 
 
 def read_input(path: str, forced: str | None = None, limit: int = MAX_BYTES) -> BondGraph:
@@ -187,6 +189,16 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return EXIT_OK
+    except ToolMissing as exc:
+        print(f"bgconvert: {exc}", file=sys.stderr)
+        return EXIT_INTERNAL
+    except Exception as exc:  # a bug in bgconvert, not in the input: say so, briefly
+        if os.environ.get("BGCONVERT_DEBUG"):
+            raise
+        print(f"bgconvert: internal error: {type(exc).__name__}: {exc}\n"
+              "this is a bug in bgconvert, not in your file; rerun with BGCONVERT_DEBUG=1 "
+              "for the traceback and report it", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":
