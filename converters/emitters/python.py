@@ -192,22 +192,22 @@ class _PyModule:
 
     def emit_initial_inputs(self):
         m = self.m
-        init = [st.initial for st in m.states]
-        body = [f"{_IND}if p is None:", f"{_IND * 2}p = _DEFAULT"]
-        body += self.unpack(init, z=False)
-        body += [f"{_IND}_x0 = np.empty(_N)"]
-        body += [f"{_IND}_x0[{k}] = {self.ex(v)}" for k, v in enumerate(init)]
-        body += [f"{_IND}return _x0"]
-        self.function("initial(p=None) -> np.ndarray",
-                      "Return the initial state vector (order of STATE_NAMES).", body)
+        self.vector_function("initial(p=None) -> np.ndarray",
+                             "Return the initial state vector (order of STATE_NAMES).",
+                             "_x0", "_N", [st.initial for st in m.states], z=False)
         vals = [i.value for i in m.inputs]
+        self.vector_function("inputs(t, p=None) -> np.ndarray",
+                             "Return the input values at time t (order of INPUT_NAMES).",
+                             "_u", str(len(vals)), vals, z=False)
+
+    def vector_function(self, head, doc, var, size, exprs, *, z):
+        """Emit a function that fills and returns one vector, one expression per entry."""
         body = [f"{_IND}if p is None:", f"{_IND * 2}p = _DEFAULT"]
-        body += self.unpack(vals, z=False)
-        body += [f"{_IND}_u = np.empty({len(vals)})"]
-        body += [f"{_IND}_u[{k}] = {self.ex(v)}" for k, v in enumerate(vals)]
-        body += [f"{_IND}return _u"]
-        self.function("inputs(t, p=None) -> np.ndarray",
-                      "Return the input values at time t (order of INPUT_NAMES).", body)
+        body += self.unpack(exprs, z=z)
+        body += [f"{_IND}{var} = np.empty({size})"]
+        body += [f"{_IND}{var}[{k}] = {self.ex(v)}" for k, v in enumerate(exprs)]
+        body += [f"{_IND}return {var}"]
+        self.function(head, doc, body)
 
     def emit_algebraics(self):
         m, s = self.m, self.s
@@ -253,22 +253,13 @@ class _PyModule:
 
     def emit_rhs_outputs(self):
         m = self.m
-        f = list(m.derivatives)
-        body = [f"{_IND}if p is None:", f"{_IND * 2}p = _DEFAULT"]
-        body += self.unpack(f, z=True)
-        body += [f"{_IND}_dx = np.empty(_N)"]
-        body += [f"{_IND}_dx[{k}] = {self.ex(v)}" for k, v in enumerate(f)]
-        body += [f"{_IND}return _dx"]
-        self.function("rhs(t, x, p=None) -> np.ndarray",
-                      "Return dx/dt at time t for state x and parameters p (a dict).", body)
+        self.vector_function("rhs(t, x, p=None) -> np.ndarray",
+                             "Return dx/dt at time t for state x and parameters p (a dict).",
+                             "_dx", "_N", list(m.derivatives), z=True)
         y = [o.expr for o in m.outputs]
-        body = [f"{_IND}if p is None:", f"{_IND * 2}p = _DEFAULT"]
-        body += self.unpack(y, z=True)
-        body += [f"{_IND}_y = np.empty({len(y)})"]
-        body += [f"{_IND}_y[{k}] = {self.ex(v)}" for k, v in enumerate(y)]
-        body += [f"{_IND}return _y"]
-        self.function("outputs(t, x, p=None) -> np.ndarray",
-                      "Return the outputs (order of OUTPUT_NAMES) at time t.", body)
+        self.vector_function("outputs(t, x, p=None) -> np.ndarray",
+                             "Return the outputs (order of OUTPUT_NAMES) at time t.",
+                             "_y", str(len(y)), y, z=True)
 
     def emit_jacobian(self):
         s = self.s
