@@ -12,7 +12,6 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from converters.analysis import analyze_full
-from converters.analysis.flatten import bond_symbol
 from converters.analysis.statespace import state_space
 from converters.errors import AnalysisError
 from converters.io.xml_format import read_xml
@@ -113,4 +112,3 @@ def test_linear_state_space_reproduces_the_rhs(doc, seed):
     y = np.array([float(o.expr.xreplace(point)) for o in m.outputs], dtype=float)
     np.testing.assert_allclose(A @ x + B @ u, f, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(C @ x + D @ u, y, rtol=1e-9, atol=1e-9)
-    _ = bond_symbol

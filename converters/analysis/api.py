@@ -22,7 +22,6 @@ from converters.analysis.model import (
     OutputInfo,
     ParamInfo,
     StateInfo,
-    TimeEvent,
 )
 from converters.analysis.subs import replace
 from converters.errors import AnalysisError, BgError, Problem
@@ -222,5 +221,3 @@ def parameter_substitution(model: EquationModel,
             subs[par.symbol] = sympy.Float(complex(sympy.N(par.expr.xreplace(subs), 17)).real, 17)
     return subs
 
-
-_ = TimeEvent

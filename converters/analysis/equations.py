@@ -532,10 +532,8 @@ def _eliminate_derivative(d: _Deriver, deriv: Derivation) -> None:
         return
     state_syms = [s[1] for s in deriv.states]
     rate_of = dict(zip(state_syms, deriv.rates))
-    input_rates = {}
-    for el in d.flat.elements.values():
-        if el.kind in ("Se", "Sf"):
-            input_rates[input_symbol(el.id)] = None  # filled by the packager
+    # A source's value is its time course; the packager substitutes du/dt.
+    inputs = {input_symbol(el.id) for el in d.flat.elements.values() if el.kind in ("Se", "Sf")}
     eqs = []
     unknowns = []
     for el_id, z in d.rate_symbols.items():
@@ -544,7 +542,7 @@ def _eliminate_derivative(d: _Deriver, deriv: Derivation) -> None:
         for x in q_dep.free_symbols:
             if x in rate_of:
                 total += derivative(q_dep, x) * rate_of[x]
-            elif x in input_rates:
+            elif x in inputs:
                 total += derivative(q_dep, x) * _input_rate_symbol(x)
         eqs.append(z - total)
         unknowns.append(z)

@@ -15,7 +15,7 @@ import sympy
 
 from converters import expr as ex
 from converters import ir
-from converters.analysis.model import TIME, InputSymbol, TimeEvent
+from converters.analysis.model import InputSymbol, TimeEvent
 from converters.analysis.symbolic import Converter, LocalSymbol, ParamSymbol
 from converters.errors import BgError, Problem
 
@@ -379,7 +379,6 @@ def _resolve_ports(flat: FlatGraph) -> None:
             raise BgError(Problem(f"two-port {el.id!r}: its bonds must attach to p1 and p2 "
                                   f"(found {', '.join(map(str, got))}); name the ports when "
                                   f"both bonds point the same way", el.loc))
-    _ = TIME
 
 
 def _named_port(b: FlatBond, element: str, bonds: list[FlatBond]) -> str | None:

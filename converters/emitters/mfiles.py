@@ -17,7 +17,15 @@ from .. import __version__
 from ..analysis.model import TIME, EquationModel
 from ..printing.naming import NameMap, comment_text
 from ..printing.octave import BgMatlabPrinter, BgOctavePrinter
-from .runtime import LARGE, STIFF_RATIO, Structure, csv_header, source_name, structure
+from .runtime import (
+    LARGE,
+    STIFF_RATIO,
+    Structure,
+    csv_header,
+    source_name,
+    structure,
+    symbols_used,
+)
 
 #: Local names the generated functions use; model identifiers must avoid them.
 LOCALS = (
@@ -126,12 +134,8 @@ class MFiles:
         ]
 
     def unpack(self, exprs, *, z: bool) -> list[str]:
-        used: set = set()
-        for e in exprs:
-            used |= e.free_symbols
+        used = symbols_used(self.s, exprs)
         inputs = [s for s in self.s.u if s in used]
-        for s in inputs:
-            used |= self.uinfo[s].value.free_symbols
         lines = [f"{self.ids[q]} = p.{self.ids[q]};" for q in self.s.p if q in used]
         lines += [f"{self.ids[s]} = x({k + 1});" for k, s in enumerate(self.s.x) if s in used]
         lines += [f"{self.ids[s]} = {self.ex(self.uinfo[s].value)};" for s in inputs]

@@ -16,7 +16,15 @@ from .. import __version__
 from ..analysis.model import TIME, EquationModel
 from ..printing.naming import NameMap, comment_text
 from ..printing.python import BgPythonPrinter
-from .runtime import LARGE, STIFF_RATIO, Structure, csv_header, source_name, structure
+from .runtime import (
+    LARGE,
+    STIFF_RATIO,
+    Structure,
+    csv_header,
+    source_name,
+    structure,
+    symbols_used,
+)
 
 #: Module-level names of the emitted file; mapped identifiers must avoid them.
 MODULE_NAMES = (
@@ -65,13 +73,9 @@ class _PyModule:
 
     def unpack(self, exprs, *, z: bool, depth=1) -> list[str]:
         """Lines binding every parameter, state, input (and z) used by ``exprs``."""
-        used: set = set()
-        for e in exprs:
-            used |= e.free_symbols
+        used = symbols_used(self.s, exprs)
         ind = _IND * depth
         inputs = [s for s in self.s.u if s in used]
-        for s in inputs:
-            used |= self.uinfo[s].value.free_symbols
         lines = [f"{ind}{self.ids[q]} = p[{q.name!r}]" for q in self.s.p if q in used]
         lines += [f"{ind}{self.ids[s]} = x[{k}]" for k, s in enumerate(self.s.x) if s in used]
         lines += [f"{ind}{self.ids[s]} = {self.ex(self.uinfo[s].value)}" for s in inputs]

@@ -84,6 +84,17 @@ def _clean(expr):
     return expr.replace(lambda e: isinstance(e, sympy.Derivative), fix)
 
 
+def symbols_used(s: Structure, exprs) -> set:
+    """Return the symbols ``exprs`` need, with those of the inputs' time courses they use."""
+    used: set = set()
+    for e in exprs:
+        used |= e.free_symbols
+    values = {u.symbol: u.value for u in s.model.inputs}
+    for sym in [u for u in s.u if u in used]:
+        used |= values[sym].free_symbols
+    return used
+
+
 def _entries(exprs, syms) -> list[Entry]:
     index = {s: j for j, s in enumerate(syms)}
     out: list[Entry] = []

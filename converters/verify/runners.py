@@ -207,7 +207,7 @@ def run_modelica(files: dict[str, str], workdir: Path, model: EquationModel) -> 
     exp = model.experiment
     t0 = time.perf_counter()
     try:
-        run = rumoca_runner.simulate(workdir / mo, _modelica_class(files[mo], model),
+        run = rumoca_runner.simulate(workdir / mo, _modelica_class(model),
                                      start=exp.start, stop=exp.stop, points=exp.points,
                                      rtol=exp.rtol, atol=exp.atol)
         outputs = _positional(model, run.outputs, run.values)
@@ -219,7 +219,7 @@ def run_modelica(files: dict[str, str], workdir: Path, model: EquationModel) -> 
     return RunResult(run.time, outputs, "rumoca", version, time.perf_counter() - t0)
 
 
-def _modelica_class(text: str, model: EquationModel) -> str:
+def _modelica_class(model: EquationModel) -> str:
     """Return the name of the top-level model class of an emitted file."""
     from converters.emitters.modelica_common import new_names
 
