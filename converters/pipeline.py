@@ -158,25 +158,51 @@ def _refuse_infinite(graph: BondGraph, model) -> None:
     """Refuse equations that sympy folded to an infinity (``V/(t - t)`` is ``zoo*V``)."""
     import sympy
 
-    bad = (sympy.zoo, sympy.oo, -sympy.oo, sympy.nan)
+    infinite = _InfinityFinder({sympy.zoo, sympy.oo, -sympy.oo, sympy.nan})
     elements = {e.id: e for e in graph.elements}
     outputs = {o.name: o for o in graph.outputs}
     for state, rate in zip(model.states, model.derivatives, strict=True):
-        if rate.has(*bad):
+        if infinite(rate):
             where = elements.get(state.element)
             raise BgError(f"the equation of state {state.name} has no finite value (a division "
                           "by zero that holds at every instant)", where.loc if where else None)
     for source in model.inputs:
-        if isinstance(source.value, sympy.Basic) and source.value.has(*bad):
+        if isinstance(source.value, sympy.Basic) and infinite(source.value):
             where = elements.get(source.name)
             raise BgError(f"the value of {source.kind} element {source.name!r} has no finite "
                           "value (a division by zero that holds at every instant)",
                           where.loc.at("value") if where else None)
     for out in model.outputs:
-        if out.expr.has(*bad):
+        if infinite(out.expr):
             where = outputs.get(out.name)
             raise BgError(f"output {out.name!r} has no finite value (a division by zero that "
                           "holds at every instant)", where.loc.at("value") if where else None)
+
+
+class _InfinityFinder:
+    """``expr.has(*infinities)`` over many expressions, each shared subexpression seen once.
+
+    The state equations of a large model share most of their terms; ``has``
+    would walk them again for every equation.
+    """
+
+    def __init__(self, infinities: set):
+        self.infinities = infinities
+        self.finite: set = set()
+
+    def __call__(self, expr) -> bool:
+        stack = [expr]
+        finite, infinities = self.finite, self.infinities
+        while stack:
+            node = stack.pop()
+            if node in finite:
+                continue
+            if node in infinities:
+                return True
+            # Marked before its arguments are seen: a True answer ends the check.
+            finite.add(node)
+            stack.extend(node.args)
+        return False
 
 
 def load_checked(path: str, forced: str | None = None):

@@ -214,6 +214,14 @@ class _Deriver:
             if el.kind in ("De", "Df"):
                 self.var_of_symbol[signal_symbol(el.id)] = ("det", el.id)
         self.dependent_symbols: dict[sympy.Symbol, str] = {}
+        self.state_symbols: dict[tuple[str, str], sympy.Symbol] = {}
+
+    def state_symbol(self, kind: str, bond_id: str) -> sympy.Symbol:
+        """Return the state ``pN``/``qN`` of a bond: one object, so that lookups are by identity."""
+        sym = self.state_symbols.get((kind, bond_id))
+        if sym is None:
+            sym = self.state_symbols[kind, bond_id] = bond_symbol(kind, bond_id)
+        return sym
 
     # ------------------------------------------------------------ evaluation
 
@@ -351,13 +359,13 @@ class _Deriver:
             return sympy.Integer(0)
         if k == "C":
             if kind == "e":
-                q = bond_symbol("q", b.id)
+                q = self.state_symbol("q", b.id)
                 return self._law(el, "e", {"q": q}, lambda: _div(q, el.attrs["c"]))
             rate = self._rate_symbol(el, b, "q")
             return _signed(sgn, rate)
         if k == "I":
             if kind == "f":
-                p = bond_symbol("p", b.id)
+                p = self.state_symbol("p", b.id)
                 return _signed(sgn, self._law(el, "f", {"p": p}, lambda: _div(p, el.attrs["i"])))
             return self._rate_symbol(el, b, "p")
         if k == "R":
@@ -394,7 +402,7 @@ class _Deriver:
         if sym is None:
             sym = AlgSymbol(f"der({bond_symbol(state, b.id)})", real=True)
             self.rate_symbols[el.id] = sym
-            self.dependent_symbols[bond_symbol(state, b.id)] = el.id
+            self.dependent_symbols[self.state_symbol(state, b.id)] = el.id
         return sym
 
     def dependent_state(self, el_id: str) -> sympy.Expr:
@@ -486,7 +494,7 @@ class _Deriver:
             xp = _port_of(el, x)
             xs = law_orientation(el, x)
             if state:
-                known[local_symbol(f"{state}_{xp}")] = bond_symbol(state, x.id)
+                known[local_symbol(f"{state}_{xp}")] = self.state_symbol(state, x.id)
                 outputs.append(local_symbol(f"{'e' if el.kind == 'C' else 'f'}_{xp}"))
                 continue
             if self.caus.receives_effort(x, el.id):
@@ -606,7 +614,7 @@ def _evaluate(d: _Deriver) -> Derivation:
             bonds = sorted(bonds, key=lambda x: order.get(_port_of(el, x), 0))
         for b in bonds:
             kind = STATE_LETTER[el.kind]
-            sym = bond_symbol(kind, b.id)
+            sym = d.state_symbol(kind, b.id)
             port = _port_of(el, b) if el.ports else None
             idx = el.ports.index(port) if port in el.ports else 0
             init = el.initial[idx] if el.initial else sympy.Integer(0)

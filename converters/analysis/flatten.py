@@ -10,10 +10,11 @@ expression text again.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import sympy
 
-from converters.analysis.model import InputSymbol, TimeEvent
+from converters.analysis.model import InputSymbol, TimeEvent, real_symbols
 from converters.analysis.symbolic import Converter, LocalSymbol, ParamSymbol
 from converters.core import expr as ex
 from converters.core import ir
@@ -27,10 +28,11 @@ from converters.core.kinds import (
     TWO_PORT_KINDS,
 )
 
-
-def real(name: str) -> sympy.Symbol:
-    """Return the real-valued symbol called ``name``."""
-    return sympy.Symbol(name, real=True)
+#: ``sympy.Symbol(name, real=True)``, made fast: a model has two per bond.
+real = real_symbols(sympy.Symbol)
+_param = lru_cache(maxsize=4096)(real_symbols(ParamSymbol))
+_input = lru_cache(maxsize=4096)(real_symbols(InputSymbol))
+_local = lru_cache(maxsize=256)(real_symbols(LocalSymbol))
 
 
 @dataclass
@@ -110,11 +112,12 @@ class FlatGraph:
 
 
 def _symbol(kind: str, name: str) -> sympy.Symbol:
-    # sympy caches symbols by name, class and assumptions: no cache of our own is needed.
+    # Parameters and inputs are named again and again (every element of a chain says
+    # "m"): a bounded memo of the pure maker keeps one symbol each.
     if kind == "param":
-        return ParamSymbol(name, real=True)
+        return _param(name)
     if kind == "input":
-        return InputSymbol(name, real=True)
+        return _input(name)
     if kind in LOCAL_NAMES:
         head, _, tail = name.rpartition(".")
         return real(f"{head}.{kind}{tail}" if head else f"{kind}{tail}")
@@ -146,7 +149,7 @@ LOCAL_NAMES = ("e", "f", "p", "q")
 
 def local_symbol(name: str) -> sympy.Symbol:
     """Return the symbol of a law's own port variable."""
-    return LocalSymbol(name, real=True)
+    return _local(name)
 
 
 class _Scope:
@@ -177,6 +180,10 @@ class _Scope:
         self.instances = {inst.id: inst for inst in getattr(body, "instances", ())}
         self.children: dict[str, _Scope | None] = {}
         self.output_values: dict[str, sympy.Expr] = {}
+        #: (context, text) -> sympy value of each attribute converted in this body: a
+        #: chain's elements say "m" thousands of times, and the value depends on nothing else
+        #: (its time events are the graph's, recorded by the first conversion)
+        self.converted: dict[tuple[str, str], sympy.Expr] = {}
 
     def path(self, name: str) -> str:
         return self.prefix + name
@@ -250,6 +257,14 @@ class _Scope:
     def converter(self, context: str, loc, what: str, local=None) -> Converter:
         return Converter(self.resolver(context, local), self.tables, loc or ir.Loc(self.file),
                          self.graph.events, what)
+
+    def attribute(self, context: str, text: str, loc, what: str) -> sympy.Expr:
+        """Return the value of an attribute's ``text`` in ``context``, converted once per body."""
+        value = self.converted.get((context, text))
+        if value is None:
+            value = self.converter(context, loc, what).convert_text(text)
+            self.converted[context, text] = value
+        return value
 
 
 def flatten(graph: ir.BondGraph) -> FlatGraph:
@@ -367,8 +382,7 @@ def _flat_element(scope: _Scope, el: ir.Element) -> FlatElement:
             context = "source"
         else:
             context = "param"
-        conv = scope.converter(context, el.loc, f"{what} attribute {key!r}")
-        attrs[key] = conv.convert_text(text)
+        attrs[key] = scope.attribute(context, text, el.loc, f"{what} attribute {key!r}")
     initial: tuple[sympy.Expr, ...] = ()
     init_key = INITIAL_ATTRIBUTE.get(kind)
     if init_key:
@@ -380,8 +394,8 @@ def _flat_element(scope: _Scope, el: ir.Element) -> FlatElement:
         if len(parts) != n:
             raise BgError(Problem(f"{what}: {init_key} must hold {n} values, one per port, "
                                   f"but holds {len(parts)}", el.loc))
-        conv = scope.converter("param", el.loc, f"{what} attribute {init_key!r}")
-        initial = tuple(conv.convert_text(p) for p in parts)
+        initial = tuple(scope.attribute("param", p, el.loc, f"{what} attribute {init_key!r}")
+                        for p in parts)
     laws = []
     if el.laws:
         local = {}

@@ -14,6 +14,7 @@ every symbol to a safe identifier of their target (``converters.printing.naming`
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import sympy
@@ -28,6 +29,32 @@ LAPLACE = sympy.Symbol("s")
 
 class InputSymbol(sympy.Symbol):
     """An Se/Sf input ``u``; its own class because element ids may equal parameter names."""
+
+
+def real_symbols(cls: type[sympy.Symbol]) -> Callable[[str], sympy.Symbol]:
+    """Return a maker of ``cls(name, real=True)``, the same symbols at a tenth of the cost.
+
+    sympy's constructor sorts out the assumptions and looks them up in two
+    caches on every call: 5 to 20 µs, a second of the 10,000-cell chain's
+    100,000 symbols.  Every real symbol of one class differs only in its name,
+    so the maker copies the rest from one symbol that sympy made.  The
+    symbols made are equal to sympy's, hash the same and answer the same
+    assumptions (tests/test_symbols.py).
+    """
+    template = cls("_", real=True)
+    slots = dict.fromkeys(s for k in cls.__mro__ for s in getattr(k, "__slots__", ()))
+    shared = tuple((s, getattr(template, s)) for s in slots
+                   if s not in ("name", "_mhash", "_args") and hasattr(template, s))
+    new = sympy.Expr.__new__
+
+    def make(name: str) -> sympy.Symbol:
+        obj = new(cls)
+        obj.name = name
+        for slot, value in shared:
+            setattr(obj, slot, value)
+        return obj
+
+    return make
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ as ``file:line:col: message`` lines.
 from __future__ import annotations
 
 import argparse
+import atexit
 import gc
 import importlib
 import os
@@ -131,3 +132,26 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERNAL
     finally:
         gc.set_threshold(*thresholds)
+
+
+def run() -> None:
+    """The ``bgconvert`` program: run :func:`main` and leave the process at once.
+
+    A large model leaves millions of expression nodes behind, and freeing
+    them one by one at interpreter shutdown takes a tenth of the run (0.7 s
+    of the 10,000-cell chain).  Everything the command writes is written and
+    closed by then, so after the streams are flushed and the exit handlers
+    have run (temporary directories, worker pools, logging) the process ends
+    without that teardown.
+    """
+    status = main()
+    try:
+        sys.stdout.flush()
+    except (BrokenPipeError, ValueError):
+        pass
+    try:
+        sys.stderr.flush()
+    except (BrokenPipeError, ValueError):
+        pass
+    atexit._run_exitfuncs()
+    os._exit(status)

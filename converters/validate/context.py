@@ -41,6 +41,9 @@ class Scope:
     bonds_of: dict[str, list[int]] = field(default_factory=dict)
     #: the ids of the instances placed in this body (``c1`` of ``c1.p_cyl``)
     instances: set[str] = field(default_factory=set)
+    #: (text, context) -> AST of each expression found clean here: a chain's elements
+    #: all say "m" or "1/k", and the answer depends only on the text and the scope
+    clean: dict[tuple[str, str], object] = field(default_factory=dict)
 
     @property
     def where(self) -> str:

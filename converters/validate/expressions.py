@@ -23,6 +23,10 @@ _ATTRIBUTE = re.compile(r"([A-Za-z][A-Za-z0-9_]*)\.([A-Za-z][A-Za-z0-9_]*)?")
 def check_expression(ctx: Context, text: str, what: str, loc: Where, sc: Scope,
                      context: str, element: Element | None = None) -> expr.Node | None:
     """Check one expression in ``context``; return its AST when it parses."""
+    known = sc.clean.get((text, context))
+    if known is not None:
+        return known
+    found = len(ctx.problems)
     try:
         node = expr.parse(text)
         expr.check_calls(node, text, sc.tables)
@@ -37,6 +41,8 @@ def check_expression(ctx: Context, text: str, what: str, loc: Where, sc: Scope,
     if not _bounded(ctx, node, text, what, loc):
         return None
     check_names(ctx, node, text, what, loc, sc, context, element=element)
+    if len(ctx.problems) == found:
+        sc.clean[text, context] = node
     return node
 
 

@@ -55,6 +55,9 @@ class _Run:
     parsed: dict[str, object] = field(default_factory=dict)
     reported: set[tuple[str, str]] = field(default_factory=set)
     shapes: dict[tuple, _Shape] = field(default_factory=dict)
+    #: (text, number, id(env)) -> (env, value) of each evaluation that raised no fault:
+    #: the elements of one body repeat a few texts ("m", "1/k") thousands of times
+    evaluated: dict[tuple[str, bool, int], tuple[dict, Value]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         x = self.graph.experiment
@@ -145,6 +148,10 @@ class _Run:
     def value(self, text: str, what: str, loc: Where, env: dict[str, Value],
               number: bool = False, node: expr.Node | None = None) -> Value:
         """Evaluate ``text`` (or its part ``node``); report a fault and return None."""
+        key = None if node is not None else (text, number, id(env))
+        known = self.evaluated.get(key)
+        if known is not None and known[0] is env:
+            return known[1]
         node = node if node is not None else self.node(text) if text.strip() else None
         if node is None:
             return None
@@ -156,6 +163,9 @@ class _Run:
         if number and isinstance(v, bool):
             self.add(f"{what} is a condition, not a number; use if(condition, a, b)", loc)
             return None
+        if key is not None:
+            # The env is kept with the value, so that its id is not reused while it is here.
+            self.evaluated[key] = (env, v)
         return v
 
     def shape(self, call: expr.Call, args: list[Value], text: str, what: str,
