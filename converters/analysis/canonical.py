@@ -31,6 +31,7 @@ from sympy.core.mul import _mulsort
 from sympy.core.parameters import global_parameters
 
 
+@lru_cache(maxsize=1024)
 def _class_key(cls: type) -> tuple[int, str]:
     """The order of ``basic._cmp_name``: listed classes by position, the rest after, by name."""
     try:
@@ -47,8 +48,11 @@ def compare_key(expr: sympy.Basic) -> tuple:
     then item by item (expressions recursively, anything else with ``<``): a
     tuple of those, compared lexicographically, is the same order.
     """
+    content = expr._hashable_content()
+    if expr.is_Symbol:  # a name and its assumptions: no expression inside
+        return _class_key(type(expr)), len(content), content
     items = []
-    for item in expr._hashable_content():
+    for item in content:
         if isinstance(item, frozenset):
             item = sympy.Basic(*item)
         items.append(compare_key(item) if isinstance(item, sympy.Basic) else item)

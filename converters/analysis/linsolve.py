@@ -37,8 +37,69 @@ def linear_parts(expr: sympy.Expr, variables: frozenset, memo: dict | None = Non
     ``products``, shared across calls, keeps the coefficient of each distinct
     tuple of constant factors (a large model repeats a few: ``-b/m`` in every cell).
     """
-    out = _parts(expr, variables, memo, refuse, {} if products is None else products)
+    products = {} if products is None else products
+    if memo is None:
+        out = _sum_of_terms(expr, variables, products)
+        if out is not _UNUSUAL:
+            return out
+    out = _parts(expr, variables, memo, refuse, products)
     return {1: expr} if out is _CONSTANT else out
+
+
+#: What :func:`_sum_of_terms` returns for an expression not of its simple form.
+_UNUSUAL = object()
+
+
+def _sum_of_terms(expr, variables, products):
+    """:func:`linear_parts` of a sum of products of symbols, numbers and their powers.
+
+    Nearly every rate of a large linear model has this form (``k*q3 - b*p8/m``);
+    split in one loop, without the general walk's recursion and partial
+    dicts, with the same coefficients.  ``_UNUSUAL`` for anything else.
+    """
+    total: dict = {}
+    linear = False
+    for term in (expr.args if expr.is_Add else (expr,)):
+        if term.is_Symbol:
+            if term in variables:
+                key, value, linear = term, sympy.S.One, True
+            else:
+                key, value = 1, term
+        elif term.is_Number:
+            key, value = 1, term
+        elif term.is_Mul:
+            var = None
+            constants = []
+            for factor in term.args:
+                if factor.is_Symbol and factor in variables:
+                    if var is not None:
+                        return None  # a product of two variables
+                    var = factor
+                elif factor.is_Symbol or factor.is_Number or (
+                        factor.is_Pow and factor.args[0].is_Symbol
+                        and factor.args[0] not in variables and factor.args[1].is_Number):
+                    constants.append(factor)
+                else:
+                    return _UNUSUAL
+            if var is None:
+                key, value = 1, term
+            else:
+                key, value, linear = var, _product(tuple(constants), products), True
+        else:
+            return _UNUSUAL
+        total[key] = total[key] + value if key in total else value
+    return total if linear else {1: expr}
+
+
+def _product(constants: tuple, products: dict) -> sympy.Expr:
+    """The product of ``constants``, built once per distinct tuple."""
+    factor = products.get(constants)
+    if factor is None:
+        factor = sympy.S.One
+        for arg in constants:  # one at a time, as sympy's own products associate
+            factor = factor * arg
+        products[constants] = factor
+    return factor
 
 
 def _parts(expr, variables, memo, refuse, products):
@@ -84,13 +145,7 @@ def _split(expr, variables, memo, refuse, products):
             return None  # a product of two variables
         else:
             inner = part
-    key = tuple(constants)
-    factor = products.get(key)
-    if factor is None:
-        factor = sympy.S.One
-        for arg in constants:  # one at a time, as sympy's own products associate
-            factor = factor * arg
-        products[key] = factor
+    factor = _product(tuple(constants), products)
     if factor is sympy.S.One:
         return dict(inner)  # a copy: the caller may pop the constant of its own result
     return {key: factor if value is sympy.S.One else factor * value

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from functools import cache
 
 #: The major version of the format this bgconvert reads and writes.
 FORMAT_VERSION = 1
@@ -59,6 +60,27 @@ def unsupported_version(value) -> str | None:
     shown = f"{found[0]}.{found[1]}" if found[1] or (isinstance(value, str) and "." in value) \
         else str(found[0])
     return f"this file is format version {shown}; this bgconvert reads versions {SUPPORTED_VERSIONS}"
+
+
+def make(cls: type, /, **values):
+    """Build a node of IR class ``cls`` from every one of its fields, at a quarter of the cost.
+
+    A frozen dataclass's ``__init__`` sets its fields one ``object.__setattr__``
+    at a time (3 µs for an :class:`Element`); a reader of a 100,000-node file
+    builds the same node by filling its ``__dict__`` at once.  Every field must
+    be given, so that a field added to a class is not silently left out.
+    """
+    if len(values) != _field_count(cls):
+        missing = [f.name for f in fields(cls) if f.name not in values]
+        raise TypeError(f"{cls.__name__} needs every field; missing {missing}")
+    node = object.__new__(cls)
+    node.__dict__.update(values)
+    return node
+
+
+@cache
+def _field_count(cls: type) -> int:
+    return len(fields(cls))
 
 
 def version_text(major: int, minor: int) -> str:

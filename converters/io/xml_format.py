@@ -32,6 +32,7 @@ from converters.core.ir import (
     Signal,
     Submodel,
     Table,
+    make,
     parse_version,
     unsupported_version,
     version_text,
@@ -244,7 +245,8 @@ class _Positions:
         at = self._at.get(node)
         if at is not None:
             line, column, offset = at
-            return Loc(self.filename, line, column, keys=_AttributeKeys(self, offset, extra))
+            return make(Loc, file=self.filename, line=line, column=column, path=None,
+                        keys=_AttributeKeys(self, offset, extra))
         offset = self.offset(node)
         if offset is None:
             return Loc(self.filename, node.sourceline)
@@ -394,19 +396,22 @@ class _Builder:
             if law_loc.line is not None:
                 extra = extra or {}
                 extra[f"laws[{n}]"] = (law_loc.line, law_loc.column or 1)
-        return Element(id=given.get("id"), kind=given.get("kind"), attributes=attributes,
-                       laws=tuple(law.text or "" for law in laws),
-                       ports=ports, external=given.get("external") in ("true", "1"),
-                       domain=given.get("domain"), description=given.get("description"),
-                       x=self.number(e, "x") if "x" in given else None,
-                       y=self.number(e, "y") if "y" in given else None,
-                       loc=self.where.loc(e, extra))
+        return make(Element, id=given.get("id"), kind=given.get("kind"), attributes=attributes,
+                    laws=tuple(law.text or "" for law in laws),
+                    ports=ports, external=given.get("external") in ("true", "1"),
+                    domain=given.get("domain"), description=given.get("description"),
+                    x=self.number(e, "x") if "x" in given else None,
+                    y=self.number(e, "y") if "y" in given else None,
+                    loc=self.where.loc(e, extra))
 
     def bond(self, b: etree._Element) -> Bond:
-        src, src_port = split_ref(b.get("from"))
-        dst, dst_port = split_ref(b.get("to"))
-        return Bond(self.integer(b, "id"), src, dst, src_port, dst_port, b.get("stroke"),
-                    b.get("domain"), b.get("description"), loc=self.loc(b))
+        given = dict(b.attrib)
+        src, src_port = split_ref(given.get("from"))
+        dst, dst_port = split_ref(given.get("to"))
+        return make(Bond, id=self.integer(b, "id"), from_element=src, to_element=dst,
+                    from_port=src_port, to_port=dst_port, stroke=given.get("stroke"),
+                    domain=given.get("domain"), description=given.get("description"),
+                    loc=self.loc(b))
 
     def submodel(self, s: etree._Element) -> Submodel:
         ports = tuple(Port(p.get("name"), p.get("element"), loc=self.loc(p))

@@ -38,6 +38,10 @@ def check_bonds(ctx: Context, m: BondGraph | Submodel, instances: dict, sc: Scop
 
 def _endpoint(ctx: Context, b, element: str, port: str | None, key: str,
               elements: dict[str, Element], instances: dict) -> bool:
+    if port is None and element not in instances:
+        e = elements.get(element)
+        if e is not None and not e.ports:
+            return True  # the common end, at once: a file may have 100,000 of them
     loc = sub(b.loc, key)
     ref = element if port is None else f"{element}.{port}"
     if element in instances:
@@ -81,6 +85,8 @@ def _endpoint(ctx: Context, b, element: str, port: str | None, key: str,
 
 
 def _arity(ctx: Context, e: Element, ends: list[End]) -> None:
+    if e.kind in ONE_PORT_KINDS and len(ends) == 1 and not e.ports:
+        return
     what = f"{e.kind} element {q(e.id)}"
     bonds = ", ".join(str(b.id) for _, _, b in ends)
     if e.kind in JUNCTION_KINDS:

@@ -24,13 +24,15 @@ def check_text(ctx: Context, value: str | None, what: str, loc: Where) -> None:
 def check_name(ctx: Context, name: str, what: str, loc: Where,
                reserved: bool = True) -> bool:
     """Check one name; return True when it is usable."""
-    if _BAD_CHAR.search(name) or any(c in name for c in "\t\n\r"):
-        ctx.add(f"{what} {q(name)} contains a control character", loc)
-        return False
-    if len(name) > MAX_NAME:
-        ctx.add(f"{what} {q(name)} is {len(name)} characters long; the limit is {MAX_NAME}", loc)
-        return False
-    if not expr.NAME_PATTERN.match(name):
+    # A name of letters, digits and '_' within the limit (nearly all) passes the first three.
+    if not (len(name) <= MAX_NAME and expr.NAME_PATTERN.match(name)):
+        if _BAD_CHAR.search(name) or any(c in name for c in "\t\n\r"):
+            ctx.add(f"{what} {q(name)} contains a control character", loc)
+            return False
+        if len(name) > MAX_NAME:
+            ctx.add(f"{what} {q(name)} is {len(name)} characters long; the limit is {MAX_NAME}",
+                    loc)
+            return False
         ctx.add(f"{what} {q(name)} is not a valid name: use a letter followed by letters, "
                 "digits or '_'", loc)
         return False
@@ -65,7 +67,8 @@ def check_scope_names(ctx: Context, m: BondGraph | Submodel) -> None:
     for e in m.elements:
         check_name(ctx, e.id, "element", e.loc)
         for key in ("domain", "description"):
-            check_text(ctx, getattr(e, key), f"{key} of element {q(e.id)}", e.loc)
+            if getattr(e, key) is not None:
+                check_text(ctx, getattr(e, key), f"{key} of element {q(e.id)}", e.loc)
     for s in m.signals:
         check_name(ctx, s.name, "signal", s.loc)
         check_text(ctx, s.description, f"description of signal {q(s.name)}", s.loc)
@@ -84,7 +87,8 @@ def check_scope_names(ctx: Context, m: BondGraph | Submodel) -> None:
         check_text(ctx, item.value, f"metadata value of {q(item.key)}", item.loc)
     for b in m.bonds:
         for key in ("domain", "description"):
-            check_text(ctx, getattr(b, key), f"{key} of bond {b.id}", b.loc)
+            if getattr(b, key) is not None:
+                check_text(ctx, getattr(b, key), f"{key} of bond {b.id}", b.loc)
 
     check_unique(ctx, [(e.id, f"element ({e.kind})", e.loc) for e in m.elements]
                  + [(i.id, "instance", i.loc) for i in m.instances], "element and instance ids")
