@@ -50,11 +50,10 @@ def main() -> None:
         return value
 
     start = time.perf_counter()
-    from converters.cli import GC_THRESHOLDS
-
-    # The collector as the command line sets it, so that the stages add up to its run
-    # (at Python's default the collections land in whichever stage crosses a threshold).
-    gc.set_threshold(*GC_THRESHOLDS)
+    # The collector as the command line sets it for one model (off), so that the stages add
+    # up to its run (at Python's default the collections land in whichever stage crosses a
+    # threshold).
+    gc.disable()
     from converters.analysis.api import Analysis, package
     from converters.analysis.causality import assign_causality
     from converters.analysis.equations import derive

@@ -162,3 +162,20 @@ def test_random_graphs_round_trip(graph) -> None:
     text = write_json(graph)
     assert read_json(text.encode()) == graph
     assert write_json(read_xml(xml.encode())) == text
+
+
+def test_make_builds_the_node_the_constructor_builds():
+    """``ir.make``, the readers' fast constructor, gives an equal node and needs every field."""
+    from converters.core.ir import Bond, Element, Loc, make
+
+    fields = dict(id="C1", kind="C", attributes=(("c", "1/k"),), laws=(), ports=(),
+                  external=False, domain="mechanical", description="spring", x=1.0, y=None,
+                  loc=Loc("m.xml", 3, 5))
+    made = make(Element, **fields)
+    assert made == Element(**fields) and repr(made) == repr(Element(**fields))
+    assert made.loc.line == 3 and made.attr("c") == "1/k"
+    bond = dict(id=4, from_element="J", to_element="C1", from_port=None, to_port=None,
+                stroke=None, domain=None, description=None, loc=None)
+    assert make(Bond, **bond) == Bond(**bond)
+    with pytest.raises(TypeError, match="missing \\['loc'\\]"):
+        make(Bond, **{k: v for k, v in bond.items() if k != "loc"})

@@ -174,8 +174,9 @@ def package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMode
         | set(input_values) | {a.symbol for a in algebraics}
     bonds = []
     memo: dict = {}
+    value = deriv.bond_values.get
     for b in flat.bonds.values():
-        effort, flow = (fix(deriv.bond_values.get((k, b.id), sympy.nan)) for k in ("e", "f"))
+        effort, flow = fix(value(("e", b.id), sympy.nan)), fix(value(("f", b.id), sympy.nan))
         if _uses_only(effort, known, memo) and _uses_only(flow, known, memo):
             bonds.append(BondInfo(str(b.id), effort, flow))
     if caus.derivative and not deriv.algebraics:
@@ -208,8 +209,14 @@ def _uses_only(expr: sympy.Expr, known: set, memo: dict) -> bool:
     """
     found = memo.get(expr)
     if found is None:
-        if expr.is_Add or expr.is_Mul or expr.is_Pow:
-            found = all(_uses_only(arg, known, memo) for arg in expr.args)
+        if expr.is_Symbol:
+            found = expr in known
+        elif expr.is_Number:
+            found = True
+        elif expr.is_Add or expr.is_Mul or expr.is_Pow:
+            # Symbols and numbers at once: most arguments are, and a memo entry each costs more.
+            found = all(arg in known if arg.is_Symbol else
+                        arg.is_Number or _uses_only(arg, known, memo) for arg in expr.args)
         else:
             found = expr.free_symbols <= known
         memo[expr] = found

@@ -118,6 +118,10 @@ class BondValues(Mapping):
             self._values[key] = value
         return value
 
+    def get(self, key, default=None):
+        """``self[key]``, or ``default`` when there is no such variable (without ``KeyError``)."""
+        return self[key] if key in self._values else default
+
     def __iter__(self) -> Iterator:
         return iter(self._values)
 
@@ -215,6 +219,7 @@ class _Deriver:
                 self.var_of_symbol[signal_symbol(el.id)] = ("det", el.id)
         self.dependent_symbols: dict[sympy.Symbol, str] = {}
         self.state_symbols: dict[tuple[str, str], sympy.Symbol] = {}
+        self.junction_shapes: dict[str, tuple[str, list[tuple[int, str]]]] = {}
 
     def state_symbol(self, kind: str, bond_id: str) -> sympy.Symbol:
         """Return the state ``pN``/``qN`` of a bond: one object, so that lookups are by identity."""
@@ -435,23 +440,32 @@ class _Deriver:
         return expr
 
     def _junction(self, el: FlatElement, b: FlatBond, kind: str):
-        bonds = self.bonds_of[el.id]
-        def dir_(x: FlatBond) -> int:
-            return 1 if x.to_element == el.id else -1
-        def recv(x: FlatBond) -> bool:
-            return self.caus.receives_effort(x, el.id)
-        # The common variable passes through as it is; the sum stays a list of terms.
-        if el.kind == "J0":
-            special = next(x for x in bonds if recv(x))
-            if kind == "e":
-                return self.raw(("e", special.id))
-            return _Sum([(-dir_(special) * dir_(x), self.raw(("f", x.id)))
-                         for x in bonds if x is not special])
-        special = next(x for x in bonds if not recv(x))
-        if kind == "f":
-            return self.raw(("f", special.id))
-        return _Sum([(-dir_(special) * dir_(x), self.raw(("e", x.id)))
-                     for x in bonds if x is not special])
+        """The common variable passes through as it is; the sum stays a list of terms."""
+        special, others = self._junction_shape(el)
+        if (kind == "e") == (el.kind == "J0"):
+            return self.raw((kind, special))
+        return _Sum([(sign, self.raw((kind, x))) for sign, x in others])
+
+    def _junction_shape(self, el: FlatElement) -> tuple[str, list[tuple[int, str]]]:
+        """The bond that sets a junction's common variable, and the others with their signs.
+
+        Found once per junction: each of its bonds asks for the common variable.
+        """
+        found = self.junction_shapes.get(el.id)
+        if found is None:
+            bonds = self.bonds_of[el.id]
+
+            def direction(x: FlatBond) -> int:
+                return 1 if x.to_element == el.id else -1
+
+            # A 0-junction's effort comes in on one bond, a 1-junction's flow on one.
+            sets_common = (el.kind == "J0")
+            special = next(x for x in bonds
+                           if self.caus.receives_effort(x, el.id) == sets_common)
+            found = (special.id, [(-direction(special) * direction(x), x.id)
+                                  for x in bonds if x is not special])
+            self.junction_shapes[el.id] = found
+        return found
 
     def _two_port(self, el: FlatElement, b: FlatBond, kind: str) -> sympy.Expr:
         b1, b2 = self.bonds_of[el.id]

@@ -31,6 +31,12 @@ EXIT_INTERNAL = 70
 #: default (a collection every 700 allocations) the collector's passes over the young
 #: nodes cost a quarter of a large conversion.  Cycles are still collected.
 GC_THRESHOLDS = (100_000, 50, 100)
+#: The commands of one model, run without the cyclic collector: even at those thresholds
+#: its passes over the surviving nodes are a tenth of a large conversion (0.5 s of the
+#: 10,000-cell chain), its garbage is a few frames, and the process ends with the command
+#: (the peak memory is the same).  Commands over many files or without end keep it.
+ONE_MODEL = frozenset({"convert", "analyze", "tf", "verify", "bode", "step", "impulse", "plot",
+                       "draw"})
 
 #: Where every --help sends the reader for the format itself.
 FORMAT_DOC = "docs/format.md (the interchange format)"
@@ -106,12 +112,13 @@ def command(name: str) -> Callable[[list[str]], int]:
 def main(argv: list[str] | None = None) -> int:
     """Run ``bgconvert`` and return its exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    thresholds = gc.get_threshold()
+    name = argv[0] if argv and argv[0] in COMMANDS else "convert"
+    thresholds, enabled = gc.get_threshold(), gc.isenabled()
     gc.set_threshold(*GC_THRESHOLDS)
+    if name in ONE_MODEL:
+        gc.disable()
     try:
-        if argv and argv[0] in COMMANDS:
-            return command(argv[0])(argv[1:])
-        return command("convert")(argv)
+        return command(name)(argv[1:] if name in COMMANDS else argv)
     except BgError as exc:
         report(exc.problems, sys.stderr)
         return EXIT_BAD_INPUT
@@ -132,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERNAL
     finally:
         gc.set_threshold(*thresholds)
+        if enabled:
+            gc.enable()
 
 
 def run() -> None:
