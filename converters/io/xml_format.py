@@ -44,6 +44,8 @@ NS = "urn:bgconvert:bondgraph"
 _Q = "{" + NS + "}"
 #: Element attributes that hold expressions, in the order the writer emits them.
 EXPRESSION_ATTRIBUTES = ("value", "c", "i", "r", "n", "q0", "p0")
+#: The same, in the order an element keeps them (by name).
+_SORTED_ATTRIBUTES = tuple(sorted(EXPRESSION_ATTRIBUTES))
 _FORBIDDEN = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 #: Integer attributes (version, points, bond ids) with more digits are refused.
 MAX_DIGITS = 18
@@ -387,7 +389,7 @@ class _Builder:
 
     def element(self, e: etree._Element) -> Element:
         given = dict(e.attrib)  # one call into lxml instead of one per attribute asked for
-        attributes = tuple(sorted((a, given[a]) for a in EXPRESSION_ATTRIBUTES if a in given))
+        attributes = tuple([(a, given[a]) for a in _SORTED_ATTRIBUTES if a in given])
         ports = tuple((given.get("ports") or "").split())
         laws = e.findall(_Q + "law") if len(e) else []
         extra = None
@@ -406,9 +408,11 @@ class _Builder:
 
     def bond(self, b: etree._Element) -> Bond:
         given = dict(b.attrib)
-        src, src_port = split_ref(given.get("from"))
-        dst, dst_port = split_ref(given.get("to"))
-        return make(Bond, id=self.integer(b, "id"), from_element=src, to_element=dst,
+        src, src_port = split_ref(given["from"])
+        dst, dst_port = split_ref(given["to"])
+        number = given["id"]
+        return make(Bond, id=int(number) if number.isdigit() and len(number) < 10
+                    else self.integer(b, "id"), from_element=src, to_element=dst,
                     from_port=src_port, to_port=dst_port, stroke=given.get("stroke"),
                     domain=given.get("domain"), description=given.get("description"),
                     loc=self.loc(b))
