@@ -636,7 +636,7 @@ def _evaluate(d: _Deriver) -> Derivation:
                 rate = _signed(law_orientation(el, b), d.value(("f", b.id)))
             else:
                 rate = d.value(("e", b.id))
-            states.append((str(sym), sym, kind, init, el.id, b.id))
+            states.append((sym.name, sym, kind, init, el.id, b.id))
             rates.append(rate)
     # Every bond variable, so that loops anywhere are found and the rates of
     # derivative-causal elements exist before outputs refer to their states

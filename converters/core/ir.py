@@ -358,7 +358,7 @@ def _uses_1_1(body) -> bool:
     for el in body.elements:
         if el.external:
             return True
-        if any(inside(t) for t in [v for _, v in el.attributes] + list(el.laws)):
+        if instances and any(inside(t) for t in [v for _, v in el.attributes] + list(el.laws)):
             return True
     texts = [s.value for s in body.signals] + [i.input for i in body.integrators] \
         + [o.value for o in body.outputs]
