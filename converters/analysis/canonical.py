@@ -99,17 +99,25 @@ def mul(*args: sympy.Expr) -> sympy.Expr:
     return sympy.Mul(*args)
 
 
+def _coefficient_split(arg) -> tuple:
+    """A product's numeric coefficient (or None) and its other factors, as ``as_coeff_Mul``.
+
+    Without building the product of the other factors: only their tuple is needed.
+    """
+    args = arg.args
+    return (args[0], args[1:]) if args[0].is_Number else (None, args)
+
+
 def _term(arg):
-    """``arg`` without its numeric coefficient, or None when not a product of simple factors."""
+    """The factors of ``arg`` without its coefficient, or None when not all simple factors."""
     if arg.is_Mul:
-        coeff, term = arg.as_coeff_Mul()
-        factors = arg.args[1:] if coeff is not sympy.S.One else arg.args
-        return term if all(_simple(f) for f in factors) else None
-    return arg if _simple(arg) else None
+        _, factors = _coefficient_split(arg)
+        return factors if all(_simple(f) for f in factors) else None
+    return (arg,) if _simple(arg) else None
 
 
 def _kept(arg):
-    """``arg`` without its numeric coefficient when ``Add.flatten`` keeps ``arg`` as it is, else None.
+    """The factors of ``arg`` without its coefficient when ``Add.flatten`` keeps ``arg``, else None.
 
     ``flatten`` splits each term into a number times the rest and rebuilds it
     unchanged unless terms combine; numbers, nested sums, powers of numbers,
@@ -119,24 +127,26 @@ def _kept(arg):
     if not isinstance(arg, sympy.Expr) or not arg.is_commutative or arg.is_Matrix:
         return None
     if arg.is_Symbol or arg.is_Function:
-        return arg
+        return (arg,)
     if arg.is_Pow:
-        return None if arg.base.is_Number else arg
+        return None if arg.base.is_Number else (arg,)
     if arg.is_Mul:
-        coeff, rest = arg.as_coeff_Mul()
-        if coeff is sympy.S.One:
-            return arg
+        coeff, rest = _coefficient_split(arg)
+        if coeff is None:
+            return rest
         # flatten rebuilds c*rest as Mul._new_rawargs(c, *rest.args), or Mul(c, x): the same
-        if (coeff.is_Rational or coeff.is_Float) and (rest.is_Mul or rest.is_Symbol):
+        if (coeff.is_Rational or coeff.is_Float) and (len(rest) > 1 or rest[0].is_Symbol):
             return rest
     return None
 
 
 @lru_cache(maxsize=1 << 16)
 def _addend(arg):
-    """``arg`` without its numeric coefficient, or None when ``Add.flatten`` would change it.
+    """The factors of ``arg`` but its coefficient, or None when ``Add.flatten`` would change it.
 
-    Cached: the sums along a chain of junctions share most of their terms.
+    Two terms combine exactly when these are equal (a product's factors are
+    in canonical order).  Cached: the sums along a chain of junctions share
+    most of their terms.
     """
     term = _term(arg)
     return term if term is not None else _kept(arg)
