@@ -22,8 +22,9 @@ from converters.analysis.model import (
     OutputInfo,
     ParamInfo,
     StateInfo,
+    bond_value,
 )
-from converters.analysis.subs import Replacer
+from converters.analysis.subs import Replacer, replace
 from converters.core import ir
 from converters.core.deep import run_deep
 from converters.core.errors import BgError, Problem
@@ -172,12 +173,7 @@ def package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMode
     deriv.warnings.extend(source_direction_warnings(flat))
     known = {TIME} | {p.symbol for p in params} | {s.symbol for s in states} \
         | set(input_values) | {a.symbol for a in algebraics}
-    bonds = []
-    memo: dict = {}
-    for b in flat.bonds.values():
-        effort, flow = (fix(deriv.bond_values.get((k, b.id), sympy.nan)) for k in ("e", "f"))
-        if _uses_only(effort, known, memo) and _uses_only(flow, known, memo):
-            bonds.append(BondInfo(str(b.id), effort, flow))
+    bonds = _bond_infos(flat, deriv, fix, known)
     if caus.derivative and not deriv.algebraics:
         deriv.warnings.append("derivative causality on " + ", ".join(caus.derivative)
                               + ": dependent states eliminated")
@@ -198,6 +194,63 @@ def package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMode
         source=flat.source,
         bonds=tuple(bonds),
     )
+
+
+def _bond_infos(flat: FlatGraph, deriv: Derivation, fix: Replacer, known: set) -> list[BondInfo]:
+    """Return every bond whose effort and flow are known, each a value of its own size.
+
+    A junction's sum names the values of the bonds it holds
+    (:meth:`~converters.analysis.equations.BondValues.linear`): along a chain
+    of junctions the expanded values are as long as the rest of the chain,
+    so building and substituting them would be quadratic.  A bond is kept when
+    its values use only ``known`` symbols and kept values; a value it names
+    whose bond is not kept (its other value is unknown) is written out in it.
+    """
+    values = deriv.bond_values
+    own: dict[tuple[str, str], sympy.Expr] = {}
+    refs: dict[tuple[str, str], list[tuple[str, str]]] = {}
+    for b in flat.bonds.values():
+        for key in (("e", b.id), ("f", b.id)):
+            named: list[tuple[str, str]] = []
+
+            def name(k, named=named):
+                named.append(k)
+                return bond_value(*k)
+
+            own[key] = fix(values.linear(key, name)) if key in values else sympy.nan
+            refs[key] = named
+    allowed = known | {bond_value(*key) for key in own}
+    memo: dict = {}
+    ok: dict[tuple[str, str], bool] = {}
+    order = _postorder(own, refs)
+    for key in order:  # the values a value names come before it
+        ok[key] = _uses_only(own[key], allowed, memo) and all(ok[k] for k in refs[key])
+    kept = {b.id for b in flat.bonds.values() if ok[("e", b.id)] and ok[("f", b.id)]}
+    final: dict[tuple[str, str], sympy.Expr] = {}
+    for key in order:
+        inline = {bond_value(*k): final[k] for k in refs[key] if k[1] not in kept}
+        final[key] = replace(own[key], inline) if inline else own[key]
+    return [BondInfo(str(b.id), final[("e", b.id)], final[("f", b.id)])
+            for b in flat.bonds.values() if b.id in kept]
+
+
+def _postorder(nodes, edges) -> list:
+    """Return ``nodes`` with every node after those its ``edges`` lead to (acyclic, iterative)."""
+    done: set = set()
+    order = []
+    for start in nodes:
+        pending = [(start, iter(edges[start]))]
+        while pending:
+            node, todo = pending[-1]
+            nxt = next((k for k in todo if k not in done), None)
+            if nxt is None:
+                pending.pop()
+                if node not in done:
+                    done.add(node)
+                    order.append(node)
+            else:
+                pending.append((nxt, iter(edges[nxt])))
+    return order
 
 
 def _uses_only(expr: sympy.Expr, known: set, memo: dict) -> bool:

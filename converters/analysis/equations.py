@@ -102,6 +102,11 @@ class BondValues(Mapping):
     """
 
     def __init__(self, values: dict):
+        # Every junction's sum by the first key it is the value of: linear() names it there.
+        self._sums = {key: value for key, value in values.items() if isinstance(value, _Sum)}
+        self._owner: dict[int, tuple[str, str]] = {}
+        for key, value in self._sums.items():
+            self._owner.setdefault(id(value), key)
         # A sum built by now is an expression like any other; the rest stay lazy.
         self._values = {key: value.built if isinstance(value, _Sum) and value.built is not None
                         else value for key, value in values.items()}
@@ -123,6 +128,33 @@ class BondValues(Mapping):
 
     def __len__(self) -> int:
         return len(self._values)
+
+    def linear(self, key, name) -> sympy.Expr:
+        """Return the value of ``key`` with the other junctions' sums in it as ``name(their key)``.
+
+        A junction's sum is its own terms plus ``name(k)`` for each sum it
+        holds (``k`` the key that sum is the value of), and a key whose value is
+        another key's sum is ``name`` of that key: O(1) per bond where the
+        expanded values along a chain of junctions are as long as the chain.
+        """
+        value = self._sums.get(key)
+        if value is None:
+            return self[key]
+        owner = self._owner[id(value)]
+        if owner != key:
+            return name(owner)
+        terms = [_signed(sign, self._named(t, name)) for sign, t in value.terms]
+        value = add(*terms)
+        for subs in self._subs:
+            value = subs(value)
+        return value
+
+    def _named(self, term, name):
+        """A term of a sum: ``name`` of the key whose value it is if it is a sum, else itself."""
+        if not isinstance(term, _Sum):
+            return term
+        owner = self._owner.get(id(term))
+        return term.expr() if owner is None else name(owner)
 
     def apply(self, subs: dict, replacer: Replacer | None = None) -> None:
         """Substitute ``subs`` in every value: now where built, else when it is built.

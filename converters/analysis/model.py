@@ -30,6 +30,15 @@ class InputSymbol(sympy.Symbol):
     """An Se/Sf input ``u``; its own class because element ids may equal parameter names."""
 
 
+class BondValue(sympy.Symbol):
+    """The recorded effort or flow of a bond, standing in another bond's value (:class:`BondInfo`)."""
+
+
+def bond_value(kind: str, bond_id: str) -> BondValue:
+    """Return the symbol of bond ``bond_id``'s effort (``kind`` ``"e"``) or flow (``"f"``)."""
+    return BondValue(f"{kind}{bond_id}", real=True)
+
+
 @dataclass(frozen=True)
 class ParamInfo:
     """A model parameter with its numeric value and defining expression."""
@@ -94,12 +103,45 @@ class BondInfo:
     """The effort and the flow of one bond, in the model's symbols (CAMP-G's y vector).
 
     ``id`` is the flattened bond id (``c1.5`` inside an instance); the
-    targets record ``e<id>`` and ``f<id>`` when asked for every bond.
+    targets record ``e<id>`` and ``f<id>`` when asked for every bond.  A
+    junction's sum names the recorded values of the bonds it holds
+    (:func:`bond_value`, e.g. ``e3 = e4 + e5`` on a 1-junction), and a bond
+    that carries another's value is that bond's symbol: along a chain of
+    junctions each value is its own terms, not the whole rest of the chain
+    (the plan orders the recording, :mod:`converters.plan.bonds`).  They never
+    refer to each other in a cycle; :func:`expand_bonds` gives every value in
+    the model's symbols alone.
     """
 
     id: str
     effort: sympy.Expr
     flow: sympy.Expr
+
+
+def expand_bonds(bonds: tuple[BondInfo, ...]) -> dict[BondValue, sympy.Expr]:
+    """Return every bond value's symbol -> its value in the model's symbols alone.
+
+    For inspection and tests: the expanded values of a chain of junctions
+    are as long as the rest of the chain each (quadratic in all).
+    """
+    raw = {bond_value(k, b.id): v for b in bonds for k, v in (("e", b.effort), ("f", b.flow))}
+    out: dict[BondValue, sympy.Expr] = {}
+    for sym in raw:
+        pending = [sym]  # iterative: a chain of junctions nests as deep as it is long
+        while pending:
+            top = pending[-1]
+            if top in out:
+                pending.pop()
+                continue
+            needed = [s for s in raw[top].free_symbols if isinstance(s, BondValue)
+                      and s not in out]
+            if needed:
+                pending.extend(needed)
+            else:
+                out[top] = raw[top].xreplace({s: out[s] for s in raw[top].free_symbols
+                                              if isinstance(s, BondValue)})
+                pending.pop()
+    return out
 
 
 @dataclass(frozen=True)

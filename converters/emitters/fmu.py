@@ -30,7 +30,6 @@ from converters.core.deep import run_deep
 from converters.core.errors import ToolMissing
 from converters.emitters.header import generated_header
 from converters.plan import EmitPlan, build_plan, source_name
-from converters.plan.names import recorded_bonds
 from converters.printing.c import MATH_MACROS, StoragePrinter
 from converters.printing.naming import comment_text, one_line, xml_text
 from converters.printing.statements import lower
@@ -138,7 +137,7 @@ class _Layout:
         pars, states = model.parameters, model.states
         self.sizes = {"p": len(pars), "x": len(states), "dx": len(states), "u": len(model.inputs),
                       "z": len(model.algebraics), "y": len(model.outputs),
-                      "b": 2 * len(recorded_bonds(plan))}
+                      "b": len(plan.bonds.names)}
         self.offsets = {}
         off = 0
         for group in GROUPS:
@@ -203,7 +202,7 @@ class _Layout:
         for i, o in enumerate(m.outputs):
             out.append(_Var(o.name, "y", i, "output", "continuous", "calculated", None,
                             o.description, o.unit))
-        for i, b in enumerate(recorded_bonds(self.plan)):
+        for i, b in enumerate(self.plan.bonds.bonds):
             for k, what in enumerate(("effort", "flow")):
                 out.append(_Var(f"{what[0]}{b.id}", "b", 2 * i + k, "local", "continuous",
                                 "calculated", None, f"{what} of bond {b.id}"))
@@ -357,10 +356,12 @@ def _model_functions(lay: _Layout) -> list[str]:
     out += _function("bg_derivatives", full + ", double *dx", body, "state derivatives")
     body = [_assign(lay.print_all, f"y[{i}]", o.expr, o.name) for i, o in enumerate(m.outputs)]
     out += _function("bg_outputs", full + ", double *y", body, "outputs")
-    bonds = recorded_bonds(lay.plan)
-    if bonds:  # the runtime declares these only when there are some
-        body = [_assign(lay.print_all, f"b[{2 * i + k}]", v, f"{'ef'[k]}{bond.id}")
-                for i, bond in enumerate(bonds) for k, v in enumerate((bond.effort, bond.flow))]
+    rec = lay.plan.bonds
+    if rec.names:  # the runtime declares these only when there are some
+        # Each value after the ones it names (a junction's sum holds its neighbours' values).
+        printer = StoragePrinter({**lay.print_all.names, **rec.symbols(lambda k: f"b[{k}]")},
+                                 lay.print_all.frozen, tables=lay.tables)
+        body = [_assign(printer, f"b[{k}]", v, rec.names[k]) for k, v in rec.steps]
         out += _function("bg_bonds", full + ", double *b", body,
                          "effort and flow of every bond (computed when asked for)")
     if lay.plan.switches:

@@ -28,7 +28,7 @@ from converters.core.deep import run_deep
 from converters.emitters.header import generated_header
 from converters.plan import LARGE, STIFF_RATIO, EmitPlan, build_plan, csv_header, source_name
 from converters.plan import algebraic as newton
-from converters.plan.names import recorded_bonds, symbol_names
+from converters.plan.names import symbol_names
 from converters.printing.naming import comment_text
 from converters.printing.octave import BgMatlabPrinter, BgOctavePrinter
 from converters.printing.statements import lower
@@ -169,17 +169,20 @@ class MFiles:
         return self.constants[node]
 
     def body(self, assignments: list[tuple[str, sympy.Basic]], *, z: bool,
-             hoist: bool = True) -> list[str]:
+             hoist: bool = True, names: dict | None = None) -> list[str]:
         """Statements that bind what the expressions use, then assign each of them.
 
         ``assignments`` are (target, expression) pairs; ``hoist`` moves the
         parameter-only subexpressions into ``p.bg_c`` (off in ``_params``,
-        which computes them).
+        which computes them); ``names`` maps further symbols that change during
+        a run to their text (the bond values' slots).
         """
         exprs = [e for _, e in assignments]
-        low = lower(exprs, self.moving if hoist else {TIME}, statements=LOOKUPS,
-                    constants=hoist)
+        names = names or {}
+        low = lower(exprs, (self.moving if hoist else {TIME}) | set(names),
+                    statements=LOOKUPS, constants=hoist)
         pr = self.printer()
+        pr.names = {**pr.names, **names} if names else pr.names
         for node in low.constants:
             pr.shared[node] = f"bg_c({self.constant_index(node)})"
         # In _params (no hoisting) the parameters are its own local variables already.
@@ -357,8 +360,11 @@ class MFiles:
         return self.function("outputs", "y = {name}(t, x, p, u)", "Outputs at time T.", body)
 
     def bonds(self):
-        b = [v for bond in recorded_bonds(self.s) for v in (bond.effort, bond.flow)]
-        body = self.defaults(p=3, u=4) + self.vector("y", b, z=True)
+        rec = self.s.bonds
+        # Each value after the ones it names (a junction's sum holds its neighbours' values).
+        body = self.defaults(p=3, u=4) + [f"y = zeros({len(rec.names)}, 1);"] + self.body(
+            [(f"y({k + 1})", v) for k, v in rec.steps], z=True,
+            names=rec.symbols(lambda k: f"y({k + 1})"))
         return self.function("bonds", "y = {name}(t, x, p, u)",
                              "Effort and flow of every bond (order: see Contents.m).", body)
 
@@ -628,7 +634,7 @@ class MFiles:
     def sim_results(self) -> list[str]:
         fn, e = self.fn, self.end
         ny = len(self.m.outputs)
-        bonds = [name for b in recorded_bonds(self.s) for name in (f"e{b.id}", f"f{b.id}")]
+        bonds = list(self.s.bonds.names)
         header = csv_header(self.m)
         extra = csv_header(self.m, tuple(bonds))[len(header):]
         return [
@@ -697,7 +703,7 @@ class MFiles:
             f"{self.fn['params']}(struct(...)),"), self.comment(
             "inputs a struct of functions of t by input identifier, bonds true to record "
             "every bond.")]
-        bonds = [(f"e{b.id}, f{b.id}", None) for b in recorded_bonds(self.s)]
+        bonds = [(f"e{b.id}, f{b.id}", None) for b in self.s.bonds.bonds]
         for label, items in (("States", self.m.states), ("Inputs", self.m.inputs),
                              ("Outputs", self.m.outputs), ("Algebraic unknowns", self.m.algebraics),
                              ("Parameters", self.m.parameters)):

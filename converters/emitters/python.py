@@ -24,7 +24,7 @@ from converters.core.deep import run_deep
 from converters.emitters.header import generated_header
 from converters.plan import LARGE, STIFF_RATIO, EmitPlan, build_plan, csv_header, source_name
 from converters.plan import algebraic as newton
-from converters.plan.names import recorded_bonds, symbol_names
+from converters.plan.names import symbol_names
 from converters.printing.naming import comment_text
 from converters.printing.python import BgNumpyPrinter, BgPythonPrinter
 from converters.printing.statements import lower
@@ -207,12 +207,15 @@ class _Context:
                   f"{const}[1])), shape={shape!r})"]
         return lines
 
-    def assign(self, assignments, numeric=False, depth=1) -> list[str]:
+    def assign(self, assignments, numeric=False, depth=1, names=None) -> list[str]:
         """Lines assigning each (target, expression): subtrees too deep for Python's
-        parser (200 nested parentheses) first become temporaries ``_s1``, ``_s2``..."""
+        parser (200 nested parentheses) first become temporaries ``_s1``, ``_s2``...
+
+        ``names`` maps further symbols to their text (the bond values' slots)."""
         exprs = [e for _, e in assignments]
         low = lower(exprs, set(), constants=False, shared=False, branches=False)
-        pr = (_NumpyPrinter if numeric else _PythonPrinter)(self.ids, self.tables)
+        ids = {**self.ids, **names} if names else self.ids
+        pr = (_NumpyPrinter if numeric else _PythonPrinter)(ids, self.tables)
         ind = _IND * depth
         lines = []
         for k, node in enumerate(low.temps):
@@ -269,7 +272,7 @@ def _constants(c: _Context, src: str) -> None:
         tail = f"  # {comment_text(note, 'python')}" if note else ""
         c.out(f"{_IND}{q.name!r}: {float(q.value)!r},{tail}")
     c.out("}")
-    bonds = [name for b in recorded_bonds(s) for name in (f"e{b.id}", f"f{b.id}")]
+    bonds = list(s.bonds.names)
     for label, items in (("STATE_NAMES", [x.name for x in m.states]),
                          ("INPUT_NAMES", [u.name for u in m.inputs]),
                          ("EXTERNAL_INPUTS", [u.name for u in m.inputs if u.external]),
@@ -368,10 +371,14 @@ def _vectors(c: _Context) -> None:
                "Return the outputs (order of OUTPUT_NAMES) at time t.",
                c.defaults() + c.unpack(y, z=True) + c.vector("_y", str(len(y)), y)
                + [f"{_IND}return _y"])
-    b = [v for bond in recorded_bonds(c.plan) for v in (bond.effort, bond.flow)]
+    rec = c.plan.bonds
+    # Each value after the ones it names (a junction's sum holds its neighbours' values).
     c.function("_record_bonds(t, x, p=None, u=None) -> np.ndarray",
                "Return the effort and the flow of every bond (order of BOND_NAMES).",
-               c.defaults() + c.unpack(b, z=True) + c.vector("_b", str(len(b)), b)
+               c.defaults() + c.unpack(rec.values, z=True)
+               + [f"{_IND}_b = np.empty({len(rec.names)})"]
+               + c.assign([(f"_b[{k}]", v) for k, v in rec.steps],
+                          names=rec.symbols(lambda k: f"_b[{k}]"))
                + [f"{_IND}return _b"])
 
 

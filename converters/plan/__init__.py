@@ -7,7 +7,8 @@ algebraic unknowns a target solves by Newton's method
 time relations and the switches (:mod:`~converters.plan.schedule`, which
 states the breakpoint semantics every target follows), the states' nominal
 magnitudes that scale the absolute tolerances (:mod:`~converters.plan.nominal`),
-and the names and CSV header every target shares (:mod:`~converters.plan.names`).
+the order in which the bonds' efforts and flows are recorded
+(:mod:`~converters.plan.bonds`), and the names and CSV header every target shares (:mod:`~converters.plan.names`).
 :func:`build_plan` computes it once per conversion; each emitter only
 renders it with its own printer, so every target computes the same
 quantities with the same formulas.

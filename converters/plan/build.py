@@ -11,6 +11,7 @@ from converters.analysis.lookup import TableData
 from converters.analysis.model import EquationModel
 from converters.core.deep import run_deep
 from converters.plan.algebraic import AlgebraicPlan, algebraic_plan
+from converters.plan.bonds import BondRecording, bond_recording
 from converters.plan.jacobian import Entry, JacobianPlan, jacobian_plan
 from converters.plan.nominal import nominal_magnitudes
 from converters.plan.schedule import Event, Schedule, expand, schedule
@@ -43,6 +44,9 @@ class EmitPlan:
         ``experiment.atol * nominal``.
     tables : list of TableData
         The tables the equations look up, each once.
+    bonds : BondRecording
+        The recorded efforts and flows of the bonds, in the order that
+        computes each from those it names (:mod:`converters.plan.bonds`).
     """
 
     model: EquationModel
@@ -55,6 +59,7 @@ class EmitPlan:
     schedule: Schedule
     nominal: list[float]
     tables: list[TableData]
+    bonds: BondRecording
 
     @property
     def n(self) -> int:
@@ -143,6 +148,7 @@ def _build(model: EquationModel) -> EmitPlan:
         schedule=sched,
         nominal=nominal_magnitudes(model, jac, sched.events),
         tables=sched.tables,
+        bonds=bond_recording(model),
     )
 
 

@@ -11,10 +11,6 @@ import sympy
 from converters.analysis.model import EquationModel
 from converters.printing.naming import NameMap
 
-#: Every bond's effort and flow are recorded (on request) up to this many bonds; a larger
-#: model's targets record none, which would cost more to emit than the model itself.
-BOND_LIMIT = 5000
-
 #: The namespaces of a model's symbols, in the order identifiers are given out.
 NAMESPACES = ("p", "x", "u", "z")
 
@@ -32,12 +28,6 @@ def symbol_names(model: EquationModel, names: NameMap) -> dict[sympy.Symbol, str
         for item in items:
             out[item.symbol] = names.add(item.name, namespace)
     return out
-
-
-def recorded_bonds(plan) -> tuple:
-    """Return the bonds whose effort and flow the targets can record (all, up to BOND_LIMIT)."""
-    bonds = plan.model.bonds
-    return bonds if len(bonds) <= BOND_LIMIT else ()
 
 
 def csv_header(model: EquationModel, extra: tuple[str, ...] = ()) -> str:
