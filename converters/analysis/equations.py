@@ -123,6 +123,9 @@ class BondValues(Mapping):
             self._values[key] = value
         return value
 
+    def __contains__(self, key) -> bool:
+        return key in self._values  # without building the sum, as Mapping's would
+
     def __iter__(self) -> Iterator:
         return iter(self._values)
 
