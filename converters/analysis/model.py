@@ -109,39 +109,12 @@ class BondInfo:
     that carries another's value is that bond's symbol: along a chain of
     junctions each value is its own terms, not the whole rest of the chain
     (the plan orders the recording, :mod:`converters.plan.bonds`).  They never
-    refer to each other in a cycle; :func:`expand_bonds` gives every value in
-    the model's symbols alone.
+    refer to each other in a cycle.
     """
 
     id: str
     effort: sympy.Expr
     flow: sympy.Expr
-
-
-def expand_bonds(bonds: tuple[BondInfo, ...]) -> dict[BondValue, sympy.Expr]:
-    """Return every bond value's symbol -> its value in the model's symbols alone.
-
-    For inspection and tests: the expanded values of a chain of junctions
-    are as long as the rest of the chain each (quadratic in all).
-    """
-    raw = {bond_value(k, b.id): v for b in bonds for k, v in (("e", b.effort), ("f", b.flow))}
-    out: dict[BondValue, sympy.Expr] = {}
-    for sym in raw:
-        pending = [sym]  # iterative: a chain of junctions nests as deep as it is long
-        while pending:
-            top = pending[-1]
-            if top in out:
-                pending.pop()
-                continue
-            needed = [s for s in raw[top].free_symbols if isinstance(s, BondValue)
-                      and s not in out]
-            if needed:
-                pending.extend(needed)
-            else:
-                out[top] = raw[top].xreplace({s: out[s] for s in raw[top].free_symbols
-                                              if isinstance(s, BondValue)})
-                pending.pop()
-    return out
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,9 @@ of junctions that is a constant size per bond, where the expanded sums are
 as long as the rest of the chain (a file quadratic in the chain's length).
 The plan numbers the recorded values (``e<id>``, ``f<id>`` of each bond, the
 order of the targets' bond names), orders their assignments so that each
-comes after the values it names, and writes a value equal to one computed
-before it (a large expression passed on unchanged through a junction) as
-that one.  Each target prints the steps with every value's symbol mapped to
+comes after the values it names, and writes a sum equal to one computed
+before it (passed on unchanged through a junction, or a two-port's) as that
+one.  Each target prints the steps with every value's symbol mapped to
 its own array element (:meth:`BondRecording.symbols`).
 """
 
@@ -74,7 +74,7 @@ def bond_recording(model: EquationModel) -> BondRecording:
     memo: dict = {}
     named = [[slots[s] for s in _named(v, memo)] for v in values]
     steps: list[tuple[int, sympy.Expr]] = []
-    first: dict[sympy.Expr, int] = {}  # a composite value -> the slot that computes it first
+    first: dict[sympy.Expr, int] = {}  # a sum -> the slot that computes it first
     done = [False] * len(values)
     for start in range(len(values)):
         pending = [start]  # iterative: a chain of junctions names values as deep as it is long
@@ -90,7 +90,7 @@ def bond_recording(model: EquationModel) -> BondRecording:
             pending.pop()
             done[k] = True
             value = values[k]
-            if value.args:
+            if value.is_Add:
                 earlier = first.setdefault(value, k)
                 if earlier != k:
                     value = symbol[earlier]
