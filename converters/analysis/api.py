@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from graphlib import TopologicalSorter
 
 import sympy
 
@@ -222,8 +223,8 @@ def _bond_infos(flat: FlatGraph, deriv: Derivation, fix: Replacer, known: set) -
     allowed = known | {bond_value(*key) for key in own}
     memo: dict = {}
     ok: dict[tuple[str, str], bool] = {}
-    order = _postorder(own, refs)
-    for key in order:  # the values a value names come before it
+    order = list(TopologicalSorter(refs).static_order())  # the values a value names first
+    for key in order:
         ok[key] = _uses_only(own[key], allowed, memo) and all(ok[k] for k in refs[key])
     kept = {b.id for b in flat.bonds.values() if ok[("e", b.id)] and ok[("f", b.id)]}
     final: dict[tuple[str, str], sympy.Expr] = {}
@@ -232,25 +233,6 @@ def _bond_infos(flat: FlatGraph, deriv: Derivation, fix: Replacer, known: set) -
         final[key] = replace(own[key], inline) if inline else own[key]
     return [BondInfo(str(b.id), final[("e", b.id)], final[("f", b.id)])
             for b in flat.bonds.values() if b.id in kept]
-
-
-def _postorder(nodes, edges) -> list:
-    """Return ``nodes`` with every node after those its ``edges`` lead to (acyclic, iterative)."""
-    done: set = set()
-    order = []
-    for start in nodes:
-        pending = [(start, iter(edges[start]))]
-        while pending:
-            node, todo = pending[-1]
-            nxt = next((k for k in todo if k not in done), None)
-            if nxt is None:
-                pending.pop()
-                if node not in done:
-                    done.add(node)
-                    order.append(node)
-            else:
-                pending.append((nxt, iter(edges[nxt])))
-    return order
 
 
 def _uses_only(expr: sympy.Expr, known: set, memo: dict) -> bool:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from graphlib import TopologicalSorter
 
 import sympy
 
@@ -72,29 +73,16 @@ def bond_recording(model: EquationModel) -> BondRecording:
             values.append(value)
     symbol = list(slots)
     memo: dict = {}
-    named = [[slots[s] for s in _named(v, memo)] for v in values]
+    named = {k: [slots[s] for s in _named(v, memo)] for k, v in enumerate(values)}
     steps: list[tuple[int, sympy.Expr]] = []
     first: dict[sympy.Expr, int] = {}  # a sum -> the slot that computes it first
-    done = [False] * len(values)
-    for start in range(len(values)):
-        pending = [start]  # iterative: a chain of junctions names values as deep as it is long
-        while pending:
-            k = pending[-1]
-            if done[k]:
-                pending.pop()
-                continue
-            needed = [j for j in named[k] if not done[j]]
-            if needed:
-                pending.extend(needed)
-                continue
-            pending.pop()
-            done[k] = True
-            value = values[k]
-            if value.is_Add:
-                earlier = first.setdefault(value, k)
-                if earlier != k:
-                    value = symbol[earlier]
-            steps.append((k, value))
+    for k in TopologicalSorter(named).static_order():  # each after the values it names
+        value = values[k]
+        if value.is_Add:
+            earlier = first.setdefault(value, k)
+            if earlier != k:
+                value = symbol[earlier]
+        steps.append((k, value))
     return BondRecording(tuple(bonds), tuple(names), tuple(steps), slots)
 
 
