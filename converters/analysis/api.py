@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from graphlib import TopologicalSorter
 
 import sympy
 
@@ -13,6 +14,7 @@ from converters.analysis.equations import Derivation, derive
 from converters.analysis.flatten import FlatGraph, input_symbol
 from converters.analysis.flatten import flatten as _flatten
 from converters.analysis.model import (
+    BOND_LIMIT,
     TIME,
     AlgebraicInfo,
     BondInfo,
@@ -22,8 +24,9 @@ from converters.analysis.model import (
     OutputInfo,
     ParamInfo,
     StateInfo,
+    bond_value,
 )
-from converters.analysis.subs import Replacer
+from converters.analysis.subs import Replacer, replace
 from converters.core import ir
 from converters.core.deep import run_deep
 from converters.core.errors import BgError, Problem
@@ -172,13 +175,7 @@ def package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMode
     deriv.warnings.extend(source_direction_warnings(flat))
     known = {TIME} | {p.symbol for p in params} | {s.symbol for s in states} \
         | set(input_values) | {a.symbol for a in algebraics}
-    bonds = []
-    memo: dict = {}
-    value = deriv.bond_values.get
-    for b in flat.bonds.values():
-        effort, flow = fix(value(("e", b.id), sympy.nan)), fix(value(("f", b.id), sympy.nan))
-        if _uses_only(effort, known, memo) and _uses_only(flow, known, memo):
-            bonds.append(BondInfo(str(b.id), effort, flow))
+    bonds = _bond_infos(flat, deriv, fix, known) if len(flat.bonds) <= BOND_LIMIT else []
     if caus.derivative and not deriv.algebraics:
         deriv.warnings.append("derivative causality on " + ", ".join(caus.derivative)
                               + ": dependent states eliminated")
@@ -199,6 +196,44 @@ def package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMode
         source=flat.source,
         bonds=tuple(bonds),
     )
+
+
+def _bond_infos(flat: FlatGraph, deriv: Derivation, fix: Replacer, known: set) -> list[BondInfo]:
+    """Return every bond whose effort and flow are known, each a value of its own size.
+
+    A junction's sum names the values of the bonds it holds
+    (:meth:`~converters.analysis.equations.BondValues.linear`): along a chain
+    of junctions the expanded values are as long as the rest of the chain,
+    so building and substituting them would be quadratic.  A bond is kept when
+    its values use only ``known`` symbols and kept values; a value it names
+    whose bond is not kept (its other value is unknown) is written out in it.
+    """
+    values = deriv.bond_values
+    own: dict[tuple[str, str], sympy.Expr] = {}
+    refs: dict[tuple[str, str], list[tuple[str, str]]] = {}
+    for b in flat.bonds.values():
+        for key in (("e", b.id), ("f", b.id)):
+            named: list[tuple[str, str]] = []
+
+            def name(k, named=named):
+                named.append(k)
+                return bond_value(*k)
+
+            own[key] = fix(values.linear(key, name)) if key in values else sympy.nan
+            refs[key] = named
+    allowed = known | {bond_value(*key) for key in own}
+    memo: dict = {}
+    ok: dict[tuple[str, str], bool] = {}
+    order = list(TopologicalSorter(refs).static_order())  # the values a value names first
+    for key in order:
+        ok[key] = _uses_only(own[key], allowed, memo) and all(ok[k] for k in refs[key])
+    kept = {b.id for b in flat.bonds.values() if ok[("e", b.id)] and ok[("f", b.id)]}
+    final: dict[tuple[str, str], sympy.Expr] = {}
+    for key in order:
+        inline = {bond_value(*k): final[k] for k in refs[key] if k[1] not in kept}
+        final[key] = replace(own[key], inline) if inline else own[key]
+    return [BondInfo(str(b.id), final[("e", b.id)], final[("f", b.id)])
+            for b in flat.bonds.values() if b.id in kept]
 
 
 def _uses_only(expr: sympy.Expr, known: set, memo: dict) -> bool:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import sympy
 
@@ -55,6 +56,21 @@ def real_symbols(cls: type[sympy.Symbol]) -> Callable[[str], sympy.Symbol]:
         return obj
 
     return make
+
+class BondValue(sympy.Symbol):
+    """The recorded effort or flow of a bond, standing in another bond's value (:class:`BondInfo`)."""
+
+
+_bond_value = lru_cache(maxsize=1 << 14)(real_symbols(BondValue))
+#: Every bond's effort and flow are recorded (on request) up to this many bonds; a larger
+#: model lists none in :attr:`EquationModel.bonds` and its targets record none: the
+#: recording would cost more to derive and emit than the model itself.
+BOND_LIMIT = 5000
+
+
+def bond_value(kind: str, bond_id: str) -> BondValue:
+    """Return the symbol of bond ``bond_id``'s effort (``kind`` ``"e"``) or flow (``"f"``)."""
+    return _bond_value(f"{kind}{bond_id}")
 
 
 @dataclass(frozen=True)
@@ -121,7 +137,13 @@ class BondInfo:
     """The effort and the flow of one bond, in the model's symbols (CAMP-G's y vector).
 
     ``id`` is the flattened bond id (``c1.5`` inside an instance); the
-    targets record ``e<id>`` and ``f<id>`` when asked for every bond.
+    targets record ``e<id>`` and ``f<id>`` when asked for every bond.  A
+    junction's sum names the recorded values of the bonds it holds
+    (:func:`bond_value`, e.g. ``e3 = e4 + e5`` on a 1-junction), and a bond
+    that carries another's value is that bond's symbol: along a chain of
+    junctions each value is its own terms, not the whole rest of the chain
+    (the plan orders the recording, :mod:`converters.plan.bonds`).  They never
+    refer to each other in a cycle.
     """
 
     id: str
@@ -219,6 +241,7 @@ class EquationModel:
     algebraic_loops: tuple[tuple[str, ...], ...] = ()
     warnings: tuple[str, ...] = ()
     source: str | None = None
+    #: The bonds whose effort and flow the targets record (none past :data:`BOND_LIMIT`).
     bonds: tuple[BondInfo, ...] = ()
 
     @property
