@@ -195,10 +195,12 @@ class _InfinityFinder:
         finite, infinities = self.finite, self.infinities
         while stack:
             node = stack.pop()
+            if node.is_Atom:  # the infinities are atoms; symbols and numbers need no memo
+                if not node.is_Symbol and node in infinities:
+                    return True
+                continue
             if node in finite:
                 continue
-            if node in infinities:
-                return True
             # Marked before its arguments are seen: a True answer ends the check.
             finite.add(node)
             stack.extend(node.args)

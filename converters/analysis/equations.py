@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import sympy
 
@@ -195,8 +196,14 @@ class Derivation:
 
 def _div(num, den):
     """``num / den`` as sympy builds it (``Mul(num, den**-1)``), directly when it can."""
-    inverse = sympy.Pow(den, sympy.S.NegativeOne)
+    inverse = _inverse(den)
     return inverse if num is sympy.S.One else mul(num, inverse)
+
+
+@lru_cache(maxsize=4096)
+def _inverse(den):
+    """``den**-1``: every cell of a chain divides by the same ``m`` and ``c``."""
+    return sympy.Pow(den, sympy.S.NegativeOne)
 
 
 def _signed(sign: int, expr):
