@@ -85,8 +85,9 @@ def _endpoint(ctx: Context, b, element: str, port: str | None, key: str,
 
 
 def _arity(ctx: Context, e: Element, ends: list[End]) -> None:
-    if e.kind in ONE_PORT_KINDS and len(ends) == 1 and not e.ports:
-        return
+    if (e.kind in ONE_PORT_KINDS and len(ends) == 1 and not e.ports) \
+            or (e.kind in JUNCTION_KINDS and ends):
+        return  # the common cases, before any message is worded
     what = f"{e.kind} element {q(e.id)}"
     bonds = ", ".join(str(b.id) for _, _, b in ends)
     if e.kind in JUNCTION_KINDS:
