@@ -6,7 +6,7 @@ import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from converters.analysis.canonical import add, mul
+from converters.analysis.canonical import add, mul, neg
 from converters.analysis.equations import AlgSymbol
 
 _NAMES = ["p13", "p2", "q16", "q21", "m", "k", "b", "e1.2", "f10", "x", "_z", "Zeta"]
@@ -39,6 +39,12 @@ def test_mul_is_sympys(args) -> None:
 @given(st.lists(operands, min_size=1, max_size=6))
 def test_add_is_sympys(args) -> None:
     _same(add(*args), sympy.Add(*args))
+
+
+@settings(max_examples=400, deadline=None)
+@given(operands)
+def test_neg_is_sympys(expr) -> None:
+    _same(neg(expr), -expr)
 
 
 def test_chain_cell_operations_take_the_direct_path() -> None:

@@ -94,8 +94,9 @@ def mul(*args: sympy.Expr) -> sympy.Expr:
         bases = {f.args[0] if f.is_Pow else f for f in factors}
         if len(bases) == len(factors):
             _sort(factors, _mulsort)
-            return sympy.Mul._exec_constructor_postprocessors(
-                sympy.Mul._from_args(factors, True))
+            # No constructor postprocessor applies: sympy has them only for matrix
+            # expressions, which are neither simple factors nor kept terms.
+            return sympy.Mul._from_args(factors, True)
     return sympy.Mul(*args)
 
 
@@ -160,6 +161,20 @@ def add(*args: sympy.Expr) -> sympy.Expr:
         if not any(t is None for t in terms) and len(set(terms)) == len(terms):
             ordered = list(args)
             _sort(ordered, _addsort)
-            return sympy.Add._exec_constructor_postprocessors(
-                sympy.Add._from_args(ordered, True))
+            return sympy.Add._from_args(ordered, True)  # no postprocessor applies (see mul)
     return sympy.Add(*args)
+
+
+def neg(expr: sympy.Expr) -> sympy.Expr:
+    """Return ``-expr``; a product directly, as ``Mul.__neg__`` builds it.
+
+    Without its cached split of the coefficient: a chain negates a product
+    on every junction it sums.
+    """
+    if expr.is_Mul:
+        args = expr.args
+        coeff, rest = (-args[0], args[1:]) if args[0].is_Number else (sympy.S.NegativeOne, args)
+        if rest and rest[0] is not sympy.S.ComplexInfinity and not rest[0].is_Number:
+            return sympy.Mul._from_args(rest if coeff is sympy.S.One else (coeff, *rest),
+                                        expr.is_commutative)
+    return -expr

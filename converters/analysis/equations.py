@@ -24,7 +24,7 @@ from functools import lru_cache
 
 import sympy
 
-from converters.analysis.canonical import add, mul
+from converters.analysis.canonical import add, mul, neg
 from converters.analysis.causality import Causality
 from converters.analysis.derivative import derivative
 from converters.analysis.flatten import (
@@ -208,7 +208,7 @@ def _inverse(den):
 
 def _signed(sign: int, expr):
     """``sign * expr`` for sign +-1, without building a product for +1."""
-    return expr if sign == 1 else -expr
+    return expr if sign == 1 else neg(expr)
 
 
 def law_orientation(el: FlatElement, b: FlatBond) -> int:
