@@ -15,6 +15,7 @@ def check_bonds(ctx: Context, m: BondGraph | Submodel, instances: dict, sc: Scop
     """Check every bond of one body and fill the bond facts of ``sc``."""
     seen: set[int] = set()
     ends: dict[str, list[End]] = {}
+    elements, bonds_of, storage = sc.elements, sc.bonds_of, sc.storage
     for b in m.bonds:
         if b.id < 1:
             ctx.add(f"bond {b.id}: bond ids must be positive integers", sub(b.loc, "id"))
@@ -23,14 +24,13 @@ def check_bonds(ctx: Context, m: BondGraph | Submodel, instances: dict, sc: Scop
         seen.add(b.id)
         for element, port, key, inward in ((b.from_element, b.from_port, "from", False),
                                            (b.to_element, b.to_port, "to", True)):
-            if _endpoint(ctx, b, element, port, key, sc.elements, instances):
+            if _endpoint(ctx, b, element, port, key, elements, instances):
                 ends.setdefault(element, []).append((port, inward, b))
-            sc.bonds_of.setdefault(element, []).append(b.id)
-        sc.ends[b.id] = (b.from_element, b.to_element)
-        for end in (b.from_element, b.to_element):
-            e = sc.elements.get(end)
+            bonds_of.setdefault(element, []).append(b.id)
+            e = elements.get(element)
             if e is not None and e.kind in STATE_LETTER:
-                sc.storage[b.id] = STATE_LETTER[e.kind]
+                storage[b.id] = STATE_LETTER[e.kind]
+        sc.ends[b.id] = (b.from_element, b.to_element)
     sc.bond_ids = seen
     for e in m.elements:
         _arity(ctx, e, ends.get(e.id, []))
