@@ -91,11 +91,26 @@ ORIFICE_XML = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def run_cli(*args: str, cwd: Path | None = None, stdin: bytes | None = None,
-            timeout: float = 60) -> subprocess.CompletedProcess:
-    """Run ``python -m converters.cli ARGS`` as a user would and capture its output."""
-    return subprocess.run([sys.executable, "-m", "converters.cli", *map(str, args)],
-                          cwd=cwd or ROOT, input=stdin, capture_output=True, timeout=timeout,
-                          env=_env())
+            timeout: float = 60, fresh: bool = False) -> subprocess.CompletedProcess:
+    """Run ``python -m converters.cli ARGS`` as a user would and capture its output.
+
+    Each run is a process of its own, forked from a server that has already imported
+    the package (tests/cli_forkserver.py), unless ``fresh`` asks for a new interpreter
+    (or the run needs one: another start-up environment, or ``serve``).
+    """
+    argv, env = [str(a) for a in args], _env()
+    server = _fork_server()
+    if fresh or (argv and argv[0] == "serve") or not server.serves(env):
+        return subprocess.run([sys.executable, "-m", "converters.cli", *argv],
+                              cwd=cwd or ROOT, input=stdin, capture_output=True,
+                              timeout=timeout, env=env)
+    return server.run(argv, str(cwd or ROOT), env, stdin, timeout)
+
+
+def _fork_server():
+    from cli_forkserver import ForkServer
+
+    return ForkServer.shared(str(ROOT), _env())
 
 
 def _env() -> dict[str, str]:
