@@ -7,8 +7,9 @@ each target's tool may take (:func:`converters.verify.limits.time_limit`) and
 ``atol`` the states' absolute tolerances (``EmitPlan.atol``), for a tool that
 takes its tolerance at run time rather than from the emitted code (rumoca).  It
 writes the files into ``workdir/<target>`` and runs the real tool: CPython
-for ``python``, one ``octave-cli`` process for both ``.m`` targets, rumoca
-for both Modelica forms and fmpy for FMUs.  A target that reaches its limit
+for ``python`` (in a fork of a process that has imported numpy and scipy),
+one ``octave-cli`` process for both ``.m`` targets, rumoca for both Modelica
+forms and fmpy for FMUs.  A target that reaches its limit
 gets the error ``timed out after N s`` (:func:`converters.verify.limits.timed_out`);
 the runner still returns a result for every target it was given.
 """
@@ -31,6 +32,7 @@ import numpy as np
 
 from converters.analysis.model import EquationModel
 from converters.core.errors import ToolMissing
+from converters.verify import python_server
 from converters.verify.limits import timed_out
 
 OCTAVE_HINT = ("GNU Octave is not installed: apt-get install octave "
@@ -104,15 +106,25 @@ def each_target(run_one: Callable[..., RunResult]):
 
 def _run_python(files: dict[str, str], workdir: Path, model: EquationModel,
                 limit: float | None = None) -> RunResult:
-    """Run the emitted Python module as ``python model.py --csv out.csv``."""
+    """Run the emitted Python module as ``python model.py --csv out.csv``.
+
+    It runs in a fork of a process that has imported numpy and scipy once
+    (:mod:`converters.verify.python_server`), unless a new interpreter could
+    see the script differently.
+    """
     write_files(files, workdir)
     (script,) = [name for name in files if name.endswith(".py")]
     out = workdir / "result.csv"
+    env = _clean_env()
+    server = python_server.shared(env) if python_server.forkable(workdir / script) else None
     t0 = time.perf_counter()
     try:
-        proc = subprocess.run([sys.executable, script, "--csv", str(out)], cwd=workdir,
-                              capture_output=True, text=True, timeout=limit,
-                              env=_clean_env(), check=False)
+        if server is not None:
+            proc = server.run(script, ["--csv", str(out)], workdir, env, limit)
+        else:
+            proc = subprocess.run([sys.executable, script, "--csv", str(out)], cwd=workdir,
+                                  capture_output=True, text=True, timeout=limit, env=env,
+                                  check=False)
     except subprocess.TimeoutExpired:
         return RunResult(None, {}, "python", python_version(), time.perf_counter() - t0,
                          timed_out(limit), timed_out=True)
