@@ -28,6 +28,7 @@ from converters.analysis.model import (
 )
 from converters.emitters import python as pyemit
 from converters.plan import build_plan
+from converters.verify import python_server
 
 t = TIME
 
@@ -203,8 +204,16 @@ def run_python(model, where: Path, *, csv_path=None) -> str:
     files = pyemit.emit(model)
     write_files(files, where)
     (script,) = files
-    cmd = [sys.executable, script] + (["--csv", str(csv_path)] if csv_path else [])
-    res = subprocess.run(cmd, cwd=where, capture_output=True, timeout=600)
+    args = ["--csv", str(csv_path)] if csv_path else []
+    env = dict(os.environ)
+    # A process of its own, forked from one that has imported numpy and scipy (as verify runs
+    # the target), or a new interpreter where the script's folder could shadow a module.
+    server = python_server.shared(env) if python_server.forkable(where / script) else None
+    if server is not None:
+        res = server.run(script, args, where, env, 600, text=False)
+    else:
+        res = subprocess.run([sys.executable, script, *args], cwd=where, capture_output=True,
+                             timeout=600)
     assert res.returncode == 0, res.stderr.decode(errors="replace")
     # Bytes, not universal newlines: a name may hold a carriage return.
     return (Path(csv_path).read_bytes() if csv_path else res.stdout).decode("utf-8")

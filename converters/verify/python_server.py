@@ -18,6 +18,7 @@ would hide it.
 from __future__ import annotations
 
 import atexit
+import io
 import json
 import os
 import runpy
@@ -136,13 +137,13 @@ class PythonServer:
         return self.process.poll() is None
 
     def run(self, script: str, args: list[str], cwd: Path, env: dict[str, str],
-            timeout: float | None) -> subprocess.CompletedProcess:
+            timeout: float | None, text: bool = True) -> subprocess.CompletedProcess:
         """Run ``python script ARGS`` in a fork, as ``subprocess.run(capture_output=True,
-        text=True, timeout=timeout)`` would; raise ``subprocess.TimeoutExpired`` likewise."""
+        text=text, timeout=timeout)`` would; raise ``subprocess.TimeoutExpired`` likewise."""
         with self.lock:
-            return self._run(script, args, cwd, env, timeout)
+            return self._run(script, args, cwd, env, timeout, text)
 
-    def _run(self, script, args, cwd, env, timeout) -> subprocess.CompletedProcess:
+    def _run(self, script, args, cwd, env, timeout, text) -> subprocess.CompletedProcess:
         devnull = os.open(os.devnull, os.O_RDONLY)
         out_r, out_w = os.pipe()
         err_r, err_w = os.pipe()
@@ -177,9 +178,10 @@ class PythonServer:
             self.sock.settimeout(None)
         for reader in readers:
             reader.join()
-        return subprocess.CompletedProcess(
-            [sys.executable, script, *args], code,
-            captured[out_r].decode(errors="replace"), captured[err_r].decode(errors="replace"))
+        out, err = captured[out_r], captured[err_r]
+        if text:  # decoded with universal newlines, as subprocess does
+            out, err = (io.TextIOWrapper(io.BytesIO(b)).read() for b in (out, err))
+        return subprocess.CompletedProcess([sys.executable, script, *args], code, out, err)
 
 
 _SHARED: dict[int, PythonServer] = {}
