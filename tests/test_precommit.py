@@ -28,8 +28,10 @@ from tests.conftest import ORIFICE_XML, ROOT
 pytestmark = pytest.mark.slow(minutes=3)
 
 CORPUS = ROOT / "corpus"
-_IGNORE = shutil.ignore_patterns(".git", "__pycache__", ".venv", "*.egg-info", ".pytest_cache",
-                                 ".ruff_cache", "build", "dist")
+# What git would not commit anyway (.gitignore): .venv-bgt alone is 450 MB of files to copy.
+_IGNORE = shutil.ignore_patterns(".git", "__pycache__", ".venv", ".venv-*", "*.egg-info",
+                                 ".pytest_cache", ".ruff_cache", ".hypothesis", "reports", "build",
+                                 "dist")
 
 CONFLICT_JSON = """{
   "bondgraph": 1,
