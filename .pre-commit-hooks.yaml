@@ -11,9 +11,10 @@
 # `--to` target (the format, parameter values, causality, the equations).
 # bgconvert-verify is in the manual stage (it runs every target's tool, which takes seconds
 # per model): run it with `pre-commit run --hook-stage manual bgconvert-verify --all-files`.
-# Its environment installs rumoca, so its default targets (python, modelica,
-# modelica-equations) need nothing else; octave and matlab need octave-cli and fmu needs gcc
-# on the machine: add them with args: [--targets, "python,modelica,octave,fmu"].
+# The two hooks share one environment, which installs rumoca, so bgconvert-verify's default
+# targets (python, modelica, modelica-equations) need nothing else; octave and matlab need
+# octave-cli and fmu needs gcc on the machine: add them with
+# args: [--targets, "python,modelica,octave,fmu"].
 #
 # Both hooks receive every staged .xml/.json file and skip, silently, those that are not
 # bond graphs (no <bondgraph> XML root, no "bondgraph" JSON key); a file that does not even
@@ -24,6 +25,8 @@
   description: Check bond-graph models exactly as `bgconvert validate` and every conversion do; a file that passes converts to every target.
   entry: bgconvert hook-validate
   language: python
+  # The verify hook's dependencies too: pre-commit then builds one environment for both.
+  additional_dependencies: ["rumoca>=0.10"]
   files: \.(xml|json)$
   types: [file]
 - id: bgconvert-verify
