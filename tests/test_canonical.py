@@ -53,3 +53,21 @@ def test_chain_cell_operations_take_the_direct_path() -> None:
     assert velocity.args == sympy.Mul(p, m**-1).args
     _same(mul(b, velocity), b * p / m)
     _same(add(k * q, -mul(b, velocity), -k * p), k * q - b * p / m - k * p)
+
+
+def test_linear_parts_sums_each_coefficient_as_sympy_does() -> None:
+    """A key with many terms (an output summing 400 instances) gets sympy's own sum."""
+    from converters.analysis.linsolve import linear_parts
+
+    x = sympy.Symbol("x", real=True)
+    b = [sympy.Symbol(f"c{k}.b", real=True) for k in range(400)]
+    m = [sympy.Symbol(f"c{k}.m", real=True) for k in range(400)]
+    step = sympy.Piecewise((1, x > 0), (0, True))
+    for expr, want in [
+        (sympy.Add(*[bk * x for bk in b], *m), {x: sympy.Add(*b), 1: sympy.Add(*m)}),
+        (sympy.Add(*[bk * x for bk in b], *[mk * step for mk in m]),
+         {x: sympy.Add(*b), 1: sympy.Add(*[mk * step for mk in m])}),
+    ]:
+        parts = linear_parts(expr, frozenset({x}))
+        assert parts == want
+        assert all(sympy.srepr(parts[k]) == sympy.srepr(want[k]) for k in want)

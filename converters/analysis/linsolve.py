@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import sympy
 
+from converters.analysis.canonical import add
+
 #: Blocks of more coupled unknowns than this are not solved symbolically (the
 #: caller keeps them implicit, for a numeric solve in the targets).
 BLOCK_LIMIT = 8
@@ -57,7 +59,7 @@ def _sum_of_terms(expr, variables, products):
     split in one loop, without the general walk's recursion and partial
     dicts, with the same coefficients.  ``_UNUSUAL`` for anything else.
     """
-    total: dict = {}
+    collected: dict = {}
     linear = False
     for term in (expr.args if expr.is_Add else (expr,)):
         if term.is_Symbol:
@@ -87,8 +89,18 @@ def _sum_of_terms(expr, variables, products):
                 key, value, linear = var, _product(tuple(constants), products), True
         else:
             return _UNUSUAL
-        total[key] = total[key] + value if key in total else value
-    return total if linear else {1: expr}
+        collected.setdefault(key, []).append(value)
+    return _summed(collected) if linear else {1: expr}
+
+
+def _summed(collected: dict) -> dict:
+    """{key: the sum of its values}, each sum built at once.
+
+    Adding a value at a time rebuilds the sum so far each time: quadratic in
+    the number of terms of one key (an output summing 1,600 instances' forces).
+    """
+    return {key: values[0] if len(values) == 1 else add(*values)
+            for key, values in collected.items()}
 
 
 def _product(constants: tuple, products: dict) -> sympy.Expr:
@@ -131,11 +143,11 @@ def _split(expr, variables, memo, refuse, products):
     else:
         return _CONSTANT
     if expr.is_Add:
-        total: dict = {}
+        collected: dict = {}
         for arg, part in zip(expr.args, parts):
             for key, value in ({1: arg} if part is _CONSTANT else part).items():
-                total[key] = total[key] + value if key in total else value
-        return total
+                collected.setdefault(key, []).append(value)
+        return _summed(collected)
     constants = []
     inner = None
     for arg, part in zip(expr.args, parts):
