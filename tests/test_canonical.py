@@ -62,7 +62,8 @@ def test_linear_parts_sums_each_coefficient_as_sympy_does() -> None:
     x = sympy.Symbol("x", real=True)
     b = [sympy.Symbol(f"c{k}.b", real=True) for k in range(400)]
     m = [sympy.Symbol(f"c{k}.m", real=True) for k in range(400)]
-    step = sympy.Piecewise((1, x > 0), (0, True))
+    t = sympy.Symbol("t", real=True)
+    step = sympy.Piecewise((1, t > 0), (0, True))  # constant: t is not a variable here
     for expr, want in [
         (sympy.Add(*[bk * x for bk in b], *m), {x: sympy.Add(*b), 1: sympy.Add(*m)}),
         (sympy.Add(*[bk * x for bk in b], *[mk * step for mk in m]),
