@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import re
+import subprocess
 import sys
 import zipfile
 from functools import cache
@@ -147,3 +148,27 @@ def test_recorded_bonds_equal_the_analysis(target, tmp_path):
     for name, f in ref.items():
         want = np.broadcast_to(f(t), t.shape)
         np.testing.assert_allclose(got[name], want, rtol=1e-12, atol=1e-12, err_msg=name)
+
+
+def test_bonds_of_a_model_past_the_limit_are_not_silently_missing(tmp_path, monkeypatch):
+    """``--bonds`` on a model too large to record its bonds says so, and adds no column."""
+    import converters.analysis.api as api
+
+    small = analysed(2).model
+    assert small.bonds and small.bonds_left_out == 0
+    monkeypatch.setattr(api, "BOND_LIMIT", 3)
+    model = analyze_full(read_xml(instances(2).encode(), "instances2.xml")).model
+    assert model.bonds == () and model.bonds_left_out == len(analysed(2).flat.bonds)
+    files = pyemit.emit(model)
+    write_files(files, tmp_path)
+    (script,) = files
+    run = subprocess.run([sys.executable, script, "--bonds", "--csv", "out.csv"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert (f"note: bond values are recorded for models of up to 5,000 bonds; this one has "
+            f"{model.bonds_left_out:,}, so --bonds adds no columns") in run.stderr
+    header = (tmp_path / "out.csv").read_text().splitlines()[0]
+    assert header == "time," + ",".join(o.name for o in model.outputs)
+    quiet = subprocess.run([sys.executable, script, "--csv", "out.csv"], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=120)
+    assert quiet.returncode == 0 and "note:" not in quiet.stderr

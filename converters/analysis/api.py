@@ -195,6 +195,7 @@ def package(flat: FlatGraph, caus: Causality, deriv: Derivation) -> EquationMode
         warnings=tuple(deriv.warnings),
         source=flat.source,
         bonds=tuple(bonds),
+        bonds_left_out=len(flat.bonds) if len(flat.bonds) > BOND_LIMIT else 0,
     )
 
 

@@ -243,6 +243,8 @@ class EquationModel:
     source: str | None = None
     #: The bonds whose effort and flow the targets record (none past :data:`BOND_LIMIT`).
     bonds: tuple[BondInfo, ...] = ()
+    #: How many bonds the model has when it has more than :data:`BOND_LIMIT` (none recorded).
+    bonds_left_out: int = 0
 
     @property
     def is_explicit(self) -> bool:

@@ -19,7 +19,7 @@ from pathlib import Path
 import sympy
 from sympy.printing.precedence import precedence
 
-from converters.analysis.model import TIME, EquationModel
+from converters.analysis.model import BOND_LIMIT, TIME, EquationModel
 from converters.core.deep import run_deep
 from converters.emitters.header import generated_header
 from converters.plan import LARGE, STIFF_RATIO, EmitPlan, build_plan, csv_header, source_name
@@ -293,6 +293,7 @@ def _constants(c: _Context, src: str) -> None:
             [repr(float(v)) for v in s.nominal], 6)), "], dtype=float)",
         f"CSV_HEADER = {header!r}",
         f"BOND_HEADER = {extra!r}",
+        f"_BONDS_NOTE = {_bonds_note(m)!r}",
         f"_N = {s.n}",
         f"_LARGE = {LARGE}",
         f"_STIFF_RATIO = {STIFF_RATIO!r}",
@@ -496,3 +497,11 @@ def emit(model: EquationModel, *, source: str | None = None,
     plan = plan or build_plan(model)
     # On a big stack: printing recurses as deep as the expressions are.
     return {f"{module_name(model)}.py": run_deep(_module, model, source, plan)}
+
+
+def _bonds_note(model) -> str:
+    """What ``--bonds`` says when the model is too large for its bonds to be recorded."""
+    if not model.bonds_left_out:
+        return ""
+    return (f"bond values are recorded for models of up to {BOND_LIMIT:,} bonds; this one has "
+            f"{model.bonds_left_out:,}, so --bonds adds no columns")
