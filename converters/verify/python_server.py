@@ -19,58 +19,19 @@ from __future__ import annotations
 
 import atexit
 import io
-import json
 import os
 import runpy
-import signal
 import socket
-import struct
 import subprocess
 import sys
-import threading
 from pathlib import Path
+
+from converters.core.forkserver import ForkServer, become, serve
 
 #: What emitted Python scripts import (converters.emitters.python), imported once.
 PRELOAD = ("numpy", "scipy.integrate", "scipy.sparse", "scipy.sparse.linalg", "scipy.optimize")
-
-
-def _send(sock: socket.socket, message: dict) -> None:
-    data = json.dumps(message).encode()
-    sock.sendall(struct.pack("!I", len(data)) + data)
-
-
-def _receive(sock: socket.socket) -> dict:
-    def exactly(size: int) -> bytes:
-        data = b""
-        while len(data) < size:
-            chunk = sock.recv(size - len(data))
-            if not chunk:
-                raise EOFError("the Python server closed its socket")
-            data += chunk
-        return data
-
-    (size,) = struct.unpack("!I", exactly(4))
-    return json.loads(exactly(size))
-
-
-def _serve(sock: socket.socket) -> tuple[dict, list[int]]:
-    """Fork one child per request until the socket closes; return only in a child."""
-    while True:
-        try:
-            data, fds, _, _ = socket.recv_fds(sock, 1 << 20, 3)
-        except OSError:
-            sys.exit(0)
-        if not data:
-            sys.exit(0)
-        pid = os.fork()
-        if pid == 0:
-            return json.loads(data), fds
-        for fd in fds:
-            os.close(fd)
-        _send(sock, {"pid": pid})
-        _, status = os.waitpid(pid, 0)
-        code = -os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status)
-        _send(sock, {"returncode": code})
+#: The variables an interpreter reads as it starts: a run with others gets a new one.
+_STARTUP = ("PYTHON", "OMP_", "OPENBLAS_", "MKL_")
 
 
 def main() -> None:
@@ -82,16 +43,8 @@ def main() -> None:
     for name in PRELOAD:
         importlib.import_module(name)
     gc.freeze()  # the children never traverse, hence never copy, what was imported here
-    sock = socket.socket(fileno=int(sys.argv[1]))
-    request, fds = _serve(sock)
-    sock.close()
-    for target, fd in enumerate(fds):
-        os.dup2(fd, target)
-        os.close(fd)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    os.chdir(request["cwd"])
-    os.environ.clear()
-    os.environ.update(request["env"])
+    request, fds = serve(socket.socket(fileno=int(sys.argv[1])))
+    become(request, fds)
     script = os.path.abspath(request["script"])
     sys.path.insert(0, os.path.dirname(script))
     sys.argv = [request["script"], *request["args"]]
@@ -109,79 +62,22 @@ def forkable(script: Path) -> bool:
     return True
 
 
-class PythonServer:
-    """A server process and the socket to it; :func:`shared` keeps one per process."""
+class PythonServer(ForkServer):
+    """The server of emitted scripts; :func:`shared` keeps one per process."""
 
     def __init__(self, env: dict[str, str]):
-        self.env = dict(env)
-        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "converters.verify.python_server", str(theirs.fileno())],
-            env=env, pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-        theirs.close()
-        self.sock = ours
-        self.lock = threading.Lock()
-
-    def close(self) -> None:
-        """Close the socket, so the server exits, and wait for it."""
-        self.sock.close()
-        try:
-            self.process.wait(10)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
-
-    def alive(self) -> bool:
-        """Whether the server still answers."""
-        return self.process.poll() is None
+        super().__init__([sys.executable, "-m", "converters.verify.python_server"], env)
 
     def run(self, script: str, args: list[str], cwd: Path, env: dict[str, str],
             timeout: float | None, text: bool = True) -> subprocess.CompletedProcess:
         """Run ``python script ARGS`` in a fork, as ``subprocess.run(capture_output=True,
         text=text, timeout=timeout)`` would; raise ``subprocess.TimeoutExpired`` likewise."""
-        with self.lock:
-            return self._run(script, args, cwd, env, timeout, text)
-
-    def _run(self, script, args, cwd, env, timeout, text) -> subprocess.CompletedProcess:
-        devnull = os.open(os.devnull, os.O_RDONLY)
-        out_r, out_w = os.pipe()
-        err_r, err_w = os.pipe()
         request = {"script": script, "args": args, "cwd": str(cwd), "env": env}
-        try:
-            socket.send_fds(self.sock, [json.dumps(request).encode()], [devnull, out_w, err_w])
-        finally:
-            for fd in (devnull, out_w, err_w):
-                os.close(fd)
-        captured: dict[int, bytes] = {}
-
-        def drain(fd: int) -> None:
-            with open(fd, "rb") as stream:
-                captured[fd] = stream.read()
-
-        readers = [threading.Thread(target=drain, args=(fd,), daemon=True)
-                   for fd in (out_r, err_r)]
-        for reader in readers:
-            reader.start()
-        pid = None
-        self.sock.settimeout(timeout)
-        try:
-            pid = _receive(self.sock)["pid"]
-            code = _receive(self.sock)["returncode"]
-        except TimeoutError:
-            if pid is not None:
-                os.kill(pid, signal.SIGKILL)
-                self.sock.settimeout(None)
-                _receive(self.sock)
-            raise subprocess.TimeoutExpired([sys.executable, script, *args], timeout) from None
-        finally:
-            self.sock.settimeout(None)
-        for reader in readers:
-            reader.join()
-        out, err = captured[out_r], captured[err_r]
+        done = self.call(request, [sys.executable, script, *args], None, timeout)
         if text:  # decoded with universal newlines, as subprocess does
-            out, err = (io.TextIOWrapper(io.BytesIO(b)).read() for b in (out, err))
-        return subprocess.CompletedProcess([sys.executable, script, *args], code, out, err)
+            done.stdout, done.stderr = (io.TextIOWrapper(io.BytesIO(b)).read()
+                                        for b in (done.stdout, done.stderr))
+        return done
 
 
 _SHARED: dict[int, PythonServer] = {}
@@ -194,10 +90,8 @@ def shared(env: dict[str, str]) -> PythonServer | None:
     if server is None or not server.alive():
         server = _SHARED[os.getpid()] = PythonServer(env)
         atexit.register(server.close)
-    startup = {k: v for k, v in env.items() if k.startswith(("PYTHON", "OMP_", "OPENBLAS_",
-                                                              "MKL_"))}
-    theirs = {k: v for k, v in server.env.items() if k.startswith(("PYTHON", "OMP_",
-                                                                   "OPENBLAS_", "MKL_"))}
+    startup = {k: v for k, v in env.items() if k.startswith(_STARTUP)}
+    theirs = {k: v for k, v in server.env.items() if k.startswith(_STARTUP)}
     return server if startup == theirs else None
 
 
