@@ -72,3 +72,22 @@ def test_linear_parts_sums_each_coefficient_as_sympy_does() -> None:
         parts = linear_parts(expr, frozenset({x}))
         assert parts == want
         assert all(sympy.srepr(parts[k]) == sympy.srepr(want[k]) for k in want)
+
+
+linear_terms = st.builds(lambda fs: sympy.Mul(*fs),
+                         st.lists(st.one_of(atoms, numbers, powers), min_size=1, max_size=3))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(linear_terms, min_size=1, max_size=6), st.sets(atoms, max_size=4))
+def test_linear_parts_fast_split_is_the_general_walk(terms, variables) -> None:
+    """The one-loop split of sums of products gives the general walk's parts, exactly."""
+    from converters.analysis.linsolve import linear_parts
+
+    expr, variables = sympy.Add(*terms), frozenset(variables)
+    fast = linear_parts(expr, variables)
+    walked = linear_parts(expr, variables, memo={})  # a memo takes the general walk
+    assert (fast is None) == (walked is None)
+    if fast is not None:
+        assert fast.keys() == walked.keys()
+        assert all(sympy.srepr(fast[k]) == sympy.srepr(walked[k]) for k in fast)

@@ -179,3 +179,6 @@ def test_make_builds_the_node_the_constructor_builds():
     assert make(Bond, **bond) == Bond(**bond)
     with pytest.raises(TypeError, match="missing \\['loc'\\]"):
         make(Bond, **{k: v for k, v in bond.items() if k != "loc"})
+    misspelt = {("lok" if k == "loc" else k): v for k, v in bond.items()}
+    with pytest.raises(TypeError, match="missing \\['loc'\\], unknown \\['lok'\\]"):
+        make(Bond, **misspelt)

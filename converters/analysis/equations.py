@@ -124,10 +124,6 @@ class BondValues(Mapping):
             self._values[key] = value
         return value
 
-    def get(self, key, default=None):
-        """``self[key]``, or ``default`` when there is no such variable (without ``KeyError``)."""
-        return self[key] if key in self._values else default
-
     def __contains__(self, key) -> bool:
         return key in self._values  # without building the sum, as Mapping's would
 

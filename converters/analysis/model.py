@@ -57,11 +57,13 @@ def real_symbols(cls: type[sympy.Symbol]) -> Callable[[str], sympy.Symbol]:
 
     return make
 
+
 class BondValue(sympy.Symbol):
     """The recorded effort or flow of a bond, standing in another bond's value (:class:`BondInfo`)."""
 
 
 _bond_value = lru_cache(maxsize=1 << 14)(real_symbols(BondValue))
+
 #: Every bond's effort and flow are recorded (on request) up to this many bonds; a larger
 #: model lists none in :attr:`EquationModel.bonds` and its targets record none: the
 #: recording would cost more to derive and emit than the model itself.

@@ -70,17 +70,19 @@ def make(cls: type, /, **values):
     builds the same node by filling its ``__dict__`` at once.  Every field must
     be given, so that a field added to a class is not silently left out.
     """
-    if len(values) != _field_count(cls):
+    if values.keys() != _field_names(cls):
         missing = [f.name for f in fields(cls) if f.name not in values]
-        raise TypeError(f"{cls.__name__} needs every field; missing {missing}")
+        unknown = sorted(set(values) - _field_names(cls))
+        raise TypeError(f"{cls.__name__} needs every field and no other; missing {missing}, "
+                        f"unknown {unknown}")
     node = object.__new__(cls)
     node.__dict__.update(values)
     return node
 
 
 @cache
-def _field_count(cls: type) -> int:
-    return len(fields(cls))
+def _field_names(cls: type) -> frozenset[str]:
+    return frozenset(f.name for f in fields(cls))
 
 
 def version_text(major: int, minor: int) -> str:

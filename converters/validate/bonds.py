@@ -38,12 +38,8 @@ def check_bonds(ctx: Context, m: BondGraph | Submodel, instances: dict, sc: Scop
 
 def _endpoint(ctx: Context, b, element: str, port: str | None, key: str,
               elements: dict[str, Element], instances: dict) -> bool:
-    if port is None and element not in instances:
-        e = elements.get(element)
-        if e is not None and not e.ports:
-            return True  # the common end, at once: a file may have 100,000 of them
+    # The place and the reference are worded only for a bad end: a file may have 100,000.
     loc = sub(b.loc, key)
-    ref = element if port is None else f"{element}.{port}"
     if element in instances:
         target = instances[element]
         if target is None:
@@ -63,7 +59,7 @@ def _endpoint(ctx: Context, b, element: str, port: str | None, key: str,
     e = elements.get(element)
     if e is None:
         hint = closest(element, list(elements) + list(instances))
-        ctx.add(f"bond {b.id} {key} {q(ref)}: there is no element {q(element)}"
+        ctx.add(f"bond {b.id} {key} {q(_ref(element, port))}: there is no element {q(element)}"
                 + (f"; did you mean {q(hint)}?" if hint else ""), loc)
         return False
     if port is None:
@@ -79,17 +75,22 @@ def _endpoint(ctx: Context, b, element: str, port: str | None, key: str,
     else:
         ok, valid = False, f"none: it takes unnamed bonds, so write {element!r}"
     if not ok:
-        ctx.add(f"bond {b.id} {key} {q(ref)}: {e.kind} element {q(element)} has no port "
+        ctx.add(f"bond {b.id} {key} {q(_ref(element, port))}: {e.kind} element {q(element)} "
+                f"has no port "
                 f"{q(port)} (ports: {valid})", loc)
     return ok
 
 
+def _ref(element: str, port: str | None) -> str:
+    """A bond end as the file writes it: ``ELEMENT`` or ``ELEMENT.PORT``."""
+    return element if port is None else f"{element}.{port}"
+
+
 def _arity(ctx: Context, e: Element, ends: list[End]) -> None:
-    if (e.kind in ONE_PORT_KINDS and len(ends) == 1 and not e.ports) \
-            or (e.kind in JUNCTION_KINDS and ends):
-        return  # the common cases, before any message is worded
-    what = f"{e.kind} element {q(e.id)}"
-    bonds = ", ".join(str(b.id) for _, _, b in ends)
+    # Messages are worded only where they are reported: a file may have 50,000 elements.
+    def what() -> str:
+        return f"{e.kind} element {q(e.id)}"
+
     if e.kind in JUNCTION_KINDS:
         if not ends:
             ctx.add(f"junction {q(e.id)} ({e.kind}) has no bonds", e.loc)
@@ -101,20 +102,20 @@ def _arity(ctx: Context, e: Element, ends: list[End]) -> None:
                         e.loc)
     elif e.kind in ONE_PORT_KINDS:
         if len(ends) != 1:
-            also = f" (bonds {bonds})" if ends else ""
-            ctx.add(f"{what} is a one-port and has {len(ends)} bonds; it needs exactly "
+            also = f" (bonds {', '.join(str(b.id) for _, _, b in ends)})" if ends else ""
+            ctx.add(f"{what()} is a one-port and has {len(ends)} bonds; it needs exactly "
                     f"one{also}", e.loc)
     elif e.kind in TWO_PORT_KINDS:
         if len(ends) != 2:
-            ctx.add(f"{what} is a two-port and has {len(ends)} bonds; it needs exactly two, one "
+            ctx.add(f"{what()} is a two-port and has {len(ends)} bonds; it needs exactly two, one "
                     "on p1 and one on p2", e.loc)
             return
         named = [p for p, _, _ in ends if p is not None]
         if not named and ends[0][1] == ends[1][1]:
             way = "into" if ends[0][1] else "out of"
-            ctx.add(f"{what}: both bonds ({ends[0][2].id} and {ends[1][2].id}) point {way} it, "
+            ctx.add(f"{what()}: both bonds ({ends[0][2].id} and {ends[1][2].id}) point {way} it, "
                     f"so its ports are ambiguous; name them as {e.id}.p1 and {e.id}.p2", e.loc)
             return
         if len(named) == 2 and named[0] == named[1]:
-            ctx.add(f"{what} has two bonds on port {named[0]}; it needs one on p1 and one on p2",
+            ctx.add(f"{what()} has two bonds on port {named[0]}; it needs one on p1 and one on p2",
                     e.loc)

@@ -45,8 +45,6 @@ def check_element(ctx: Context, e: Element, sc: Scope) -> None:
     for attr, text in e.attributes:
         if attr not in takes:
             continue
-        if (text, attribute_context(e, attr)) in sc.clean:
-            continue  # checked in this scope already: no message to word
         if attr in ("q0", "p0") and e.ports:
             values = text.split()
             if len(values) != len(e.ports):

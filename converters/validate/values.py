@@ -100,10 +100,8 @@ class _Run:
             self.body(target, inner, given, f"{path}{inst.id}.", active | {id(m)})
 
     def element(self, e: Element, env: dict[str, Value], inside: str) -> None:
-        rule = _SIGN_RULES.get(e.kind)
-        if not e.laws and not e.ports and self._known(e, env, rule):
-            return
         what = f"{e.kind} element {q(e.id)}"
+        rule = _SIGN_RULES.get(e.kind)
         for attr, text in e.attributes:
             word = ATTRIBUTE_WORDS.get(attr, attr)
             loc = sub(e.loc, attr)
@@ -124,22 +122,6 @@ class _Run:
             for side in self.equation(law):
                 self.value(law, f"law {show(law)} of {what}{inside}", sub(e.loc, f"laws[{n}]"),
                            env, node=side)
-
-    def _known(self, e: Element, env: dict[str, Value], rule) -> bool:
-        """True when every attribute of ``e`` was evaluated in ``env`` and passes its sign rule.
-
-        The elements of a chain repeat a few texts: their values are known, and
-        nothing is worded for them.
-        """
-        for attr, text in e.attributes:
-            known = self.evaluated.get((text, attr in ("q0", "p0"), id(env)))
-            if known is None or known[0] is not env:
-                return False
-            v = known[1]
-            if rule is not None and rule[0] == attr and isinstance(v, float) \
-                    and not (v > 0 if rule[1] == "positive" else v != 0):
-                return False
-        return True
 
     # ---------------------------------------------------------- evaluating
 
