@@ -26,6 +26,7 @@ APP = "http://app.example:3000"
 #: Enough for a worker to convert a small model (the start-up probe passes near 500 MiB),
 #: far too little to check a 20,000-resistor ladder (about 2 GiB).
 MEMORY = 560
+TIMEOUT = 120
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +38,7 @@ def server(tmp_path_factory):
         "--memory",
         str(MEMORY),
         "--timeout",
-        "120",
+        str(TIMEOUT),
         "--allow-origin",
         APP,
         "--allow-host",
@@ -53,7 +54,11 @@ def _dc_motor(**extra) -> dict:
 def test_a_worker_past_its_memory_limit_is_a_422_and_is_replaced(server) -> None:
     (worker,) = workers(server)
     big = {"model": ladder(20_000), "filename": "ladder.xml"}
-    error = check_error(server.post_json("/validate", big), 422, "memory_limit")
+    # The client waits past the server's own --timeout, so a worker that hangs instead of
+    # dying at its limit shows up as the server's time_limit answer, with the server's log.
+    answer = server.post_json("/validate", big, timeout=TIMEOUT + 30)
+    assert answer.status == 422, (answer.body[:2000], server.log_text()[-4000:])
+    error = check_error(answer, 422, "memory_limit")
     assert f"{MEMORY} MiB" in error["message"] and '"job": true' in error["message"]
     assert "internal error" not in server.log_text()
     health = server.wait_idle()

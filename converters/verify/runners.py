@@ -32,6 +32,7 @@ import numpy as np
 
 from converters.analysis.model import EquationModel
 from converters.core.errors import ToolMissing
+from converters.core.orphans import dies_with_parent
 from converters.plan.job import EmitJob
 from converters.verify import python_server
 from converters.verify.limits import timed_out
@@ -335,7 +336,7 @@ def _octave_batch(
     late: _OctaveJob | None = None
     with open(logdir / "stdout.txt", "wb") as out, open(logdir / "stderr.txt", "wb") as err:
         proc = subprocess.Popen(
-            [binary, "--no-gui", "--quiet", "--norc", str(driver)],
+            dies_with_parent([binary, "--no-gui", "--quiet", "--norc", str(driver)]),
             cwd=logdir,
             stdout=out,
             stderr=err,
