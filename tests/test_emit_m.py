@@ -251,3 +251,23 @@ def test_inputs_bonds_and_quiet_outputs(dialect, tmp_path):
     np.testing.assert_allclose(last[:7], y_[-1], rtol=1e-4, atol=1e-6)
     _, _, y0 = mod.simulate()
     assert last[7] == pytest.approx(y0[-1, 0], rel=1e-4)
+
+
+def test_parameter_only_factors_and_shared_subtrees_are_constants():
+    """lower() hoists what reads parameters only: the constant factors of a product that also
+    moves, and a parameter-only subtree also read inside a larger constant."""
+    from sympy import Symbol, tanh
+
+    from converters.printing.statements import lower
+
+    q, a, b, c = (Symbol(n) for n in "qabc")
+    inner = a + b
+    exprs = [q * a * c / b, tanh(q * inner) + inner / c]
+    low = lower(exprs, {q})
+    gathered = {e: rest for e, (constant, rest) in low.regroups.items()}
+    assert q * a * c / b in gathered and gathered[q * a * c / b] == [q]
+    assert a * c / b in low.constants
+    # a + b is read by the moving q*(a + b) and inside the constant (a + b)/c: both hoisted.
+    assert inner in low.constants and inner / c in low.constants
+    # Only q is read at run time: every parameter is inside a constant.
+    assert low.symbols == {q}

@@ -353,6 +353,10 @@ class MFiles:
         pr.names = {**pr.names, **names} if names else pr.names
         for node in low.constants:
             pr.shared[node] = f"bg_c({self.constant_index(node)})"
+        for node, (constant, rest) in low.regroups.items():
+            held = sympy.Dummy()
+            pr.shared[held] = pr.shared[constant]
+            pr.regroup[node] = node.func(*rest, held)
         # In _params (no hoisting) the parameters are its own local variables already.
         used = low.symbols if hoist else low.symbols - set(self.s.p)
         lines = self.unpack(used, z=z)

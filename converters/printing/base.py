@@ -52,6 +52,9 @@ class MappedPrinter(_PrinterBase):
         #: Subexpressions already held by a variable of the generated code
         #: (:mod:`converters.printing.statements`): printed as that variable.
         self.shared: dict[sympy.Basic, str] = {}
+        #: Sums and products printed as another expression of the same value and kind:
+        #: their moving terms or factors and the variable of their constant ones.
+        self.regroup: dict[sympy.Basic, sympy.Basic] = {}
         # doprint() creates these; print_expr() bypasses doprint for speed.
         self._not_supported: set[sympy.Basic] = set()
         self._number_symbols: set[sympy.Basic] = set()
@@ -61,6 +64,10 @@ class MappedPrinter(_PrinterBase):
             name = self.shared.get(expr)
             if name is not None:
                 return name
+        if self.regroup:
+            other = self.regroup.get(expr)
+            if other is not None:
+                return super()._print(other, **kwargs)
         return super()._print(expr, **kwargs)
 
     def print_expr(self, expr) -> str:
