@@ -902,6 +902,7 @@ class MFiles:
                 "  d = min(1e-9 * max([1, abs(a), abs(b)]), (b - a) / 4);",
                 "  lo = a + d;",
                 "  hi = b - d;",
+                *("  " + ln for ln in self.piece_functions()),
                 *("  " + ln for ln in self.integrate()),
                 "  xs(mask, :) = xk(1:nnz(mask), :);",
                 "  x0 = xk(end, :).';",
@@ -963,8 +964,10 @@ class MFiles:
             self.end("if"),
             "if isempty(fieldnames(inputs))",
             f"  uf = @(t) {fn['inputs']}(t, p);",
+            "  given = false;",
             "else",
             "  uf = @(t) bg_inputs(t, p, inputs, names);",
+            "  given = true;",
             self.end("if"),
         ]
         if s.linear:
@@ -979,6 +982,32 @@ class MFiles:
                 f"jf = @(t, x) {fn['jacobian']}(t, x, p, uf(t));",
             ]
         return lines
+
+    def piece_functions(self) -> list[str]:
+        """``fk`` and ``jk``: the rates and their Jacobian that the solver calls inside a piece,
+        at the time clamped into it.  Without given inputs each is one anonymous function
+        around the generated one (which computes the inputs itself), not three nested ones:
+        Octave pays for every call of an anonymous function at every evaluation."""
+        fn, e = self.fn, self.end
+        clamped = "min(max(t, lo), hi)"
+        if self.s.linear:
+            direct = [
+                f"  fk = @(t, x) A * x + Bm * {fn['inputs']}({clamped}, p);",
+                "  jk = @(t, x) A;",
+            ]
+        else:
+            direct = [
+                f"  fk = @(t, x) {fn['rhs']}({clamped}, x, p);",
+                f"  jk = @(t, x) {fn['jacobian']}({clamped}, x, p);",
+            ]
+        return [
+            "if given",
+            f"  fk = @(t, x) f({clamped}, x);",
+            f"  jk = @(t, x) jf({clamped}, x);",
+            "else",
+            *direct,
+            e("if"),
+        ]
 
     def sim_results(self) -> list[str]:
         fn, e = self.fn, self.end
@@ -1132,18 +1161,17 @@ class MatlabFiles(MFiles):
                 "A tiny first step: Octave's ode15s (IDA) fails on fast "
                 "initial transients otherwise."
             ),
-            "  o = odeset(opts, 'InitialStep', 1e-10 * (b - a), 'Jacobian', "
-            "@(t, x) jf(min(max(t, lo), hi), x));",
+            "  o = odeset(opts, 'InitialStep', 1e-10 * (b - a), 'Jacobian', jk);",
             "  try",
-            "    [~, xk] = ode15s(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, o);",
+            "    [~, xk] = ode15s(fk, tspan, x0, o);",
             "  catch err",
             "    " + self.comment("Octave's ode15s (IDA) can fail where MATLAB's does not."),
             "    warning('bgconvert:ode15s', 'ode15s failed (%s); retrying with ode23s', "
             "err.message);",
-            "    [~, xk] = ode23s(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, o);",
+            "    [~, xk] = ode23s(fk, tspan, x0, o);",
             "  " + e("try"),
             "else",
-            "  [~, xk] = ode45(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, opts);",
+            "  [~, xk] = ode45(fk, tspan, x0, opts);",
             e("if"),
             "if size(xk, 1) ~= numel(tspan)",
             "  error('bgconvert:ode', 'integration failed on [%g, %g]', a, b);",
@@ -1198,16 +1226,16 @@ class OctaveFiles(MFiles):
             "    keep = [false; false; true];",
             "  " + e("if"),
             "  opts = odeset('RelTol', rtol, 'AbsTol', atol, 'InitialStep', 1e-10 * (b - a), "
-            "'Jacobian', @(t, x) jf(min(max(t, lo), hi), x));",
-            "  [~, xk] = ode15s(@(t, x) f(min(max(t, lo), hi), x), tspan, x0, opts);",
+            "'Jacobian', jk);",
+            "  [~, xk] = ode15s(fk, tspan, x0, opts);",
             "  xk = xk(keep, :);",
             "else",
             "  " + self.comment("lsode refuses output times within round-off of the start."),
             "  near = (te - a) <= 1e-12 * max(1, abs(a));",
             "  xk = repmat(x0.', numel(te), 1);",
             "  if any(~near)",
-            "    [xr, istate, msg] = lsode({@(x, t) f(min(max(t, lo), hi), x), "
-            "@(x, t) full(jf(min(max(t, lo), hi), x))}, x0, [a; te(~near)]);",
+            "    [xr, istate, msg] = lsode({@(x, t) fk(t, x), @(x, t) full(jk(t, x))}, "
+            "x0, [a; te(~near)]);",
             "    if istate ~= 2",
             "      error('bgconvert:lsode', 'lsode failed on [%g, %g]: %s', a, b, msg);",
             "    " + e("if"),
