@@ -988,22 +988,26 @@ class MFiles:
         at the time clamped into it.  Without given inputs each is one anonymous function
         around the generated one (which computes the inputs itself), not three nested ones:
         Octave pays for every call of an anonymous function at every evaluation."""
+        return self.clamped_handles("fk", "jk", "t, x")
+
+    def clamped_handles(self, rates: str, jacobian: str, arguments: str) -> list[str]:
+        """Define ``rates`` and ``jacobian`` as functions of ``arguments`` ("t, x" or "x, t")."""
         fn, e = self.fn, self.end
         clamped = "min(max(t, lo), hi)"
         if self.s.linear:
             direct = [
-                f"  fk = @(t, x) A * x + Bm * {fn['inputs']}({clamped}, p);",
-                "  jk = @(t, x) A;",
+                f"  {rates} = @({arguments}) A * x + Bm * {fn['inputs']}({clamped}, p);",
+                f"  {jacobian} = @({arguments}) A;",
             ]
         else:
             direct = [
-                f"  fk = @(t, x) {fn['rhs']}({clamped}, x, p);",
-                f"  jk = @(t, x) {fn['jacobian']}({clamped}, x, p);",
+                f"  {rates} = @({arguments}) {fn['rhs']}({clamped}, x, p);",
+                f"  {jacobian} = @({arguments}) {fn['jacobian']}({clamped}, x, p);",
             ]
         return [
             "if given",
-            f"  fk = @(t, x) f({clamped}, x);",
-            f"  jk = @(t, x) jf({clamped}, x);",
+            f"  {rates} = @({arguments}) f({clamped}, x);",
+            f"  {jacobian} = @({arguments}) jf({clamped}, x);",
             "else",
             *direct,
             e("if"),
@@ -1205,6 +1209,10 @@ class OctaveFiles(MFiles):
     def end(self, kind: str) -> str:
         return "end_try_catch" if kind == "try" else f"end{kind}"
 
+    def piece_functions(self) -> list[str]:
+        """``fk`` and ``jk`` for ode15s, and ``xf`` and ``xj`` for lsode, which passes (x, t)."""
+        return super().piece_functions() + self.clamped_handles("xf", "xj", "x, t")
+
     def search(self, table: str, arg: str) -> str:
         return f"lookup({table}_x, {arg})"  # Octave's built-in binary search
 
@@ -1234,8 +1242,7 @@ class OctaveFiles(MFiles):
             "  near = (te - a) <= 1e-12 * max(1, abs(a));",
             "  xk = repmat(x0.', numel(te), 1);",
             "  if any(~near)",
-            "    [xr, istate, msg] = lsode({@(x, t) fk(t, x), @(x, t) full(jk(t, x))}, "
-            "x0, [a; te(~near)]);",
+            "    [xr, istate, msg] = lsode({xf, @(x, t) full(xj(x, t))}, x0, [a; te(~near)]);",
             "    if istate ~= 2",
             "      error('bgconvert:lsode', 'lsode failed on [%g, %g]: %s', a, b, msg);",
             "    " + e("if"),
