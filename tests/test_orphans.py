@@ -30,6 +30,14 @@ STARTER = textwrap.dedent(
 )
 
 
+def _command(pid: int) -> str:
+    try:
+        with open(f"/proc/{pid}/comm") as comm:
+            return comm.read().strip()
+    except FileNotFoundError:
+        return ""
+
+
 def _gone(pid: int, seconds: float) -> bool:
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
@@ -54,6 +62,12 @@ def test_a_tool_in_its_own_session_dies_with_its_killed_starter(guarded: bool) -
     )
     tool = int(starter.stdout.readline())
     try:
+        # Kill the starter only once the tool runs: setpriv sets the signal before it executes
+        # the tool, and a parent that died before that moment is not watched (a window of a
+        # millisecond after the start, which a kill at a time limit does not hit).
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and _command(tool) != "sleep":
+            time.sleep(0.01)
         starter.send_signal(signal.SIGKILL)  # as the service kills a job at its time limit
         starter.wait()
         # Unguarded, the tool outlives its starter: what the guard is for.
