@@ -72,8 +72,8 @@ def derivative(expr, x: sympy.Symbol):
             for i, a in enumerate(args):
                 da = d(a)
                 if da != 0:
-                    terms.append(sympy.Mul(*(args[:i] + (da,) + args[i + 1 :])))
-            out = sympy.Add(*terms)
+                    terms.append(_with_factor(args, i, da))
+            out = _sum(terms)
         elif e.is_Pow:
             base, exp = e.args
             if x not in exp.free_symbols:
@@ -117,6 +117,23 @@ def _select(e, d):
     return piecewise([(da, rel(first, other, evaluate=False)), (db, sympy.true)])
 
 
+def _sum(terms: list) -> sympy.Expr:
+    """``sympy.Add(*terms)``; one term as it is (most partials of a sum have one)."""
+    return terms[0] if len(terms) == 1 else sympy.Add(*terms)
+
+
+def _with_factor(args: tuple, i: int, factor) -> sympy.Expr:
+    """``sympy.Mul`` of ``args`` with ``args[i]`` replaced by ``factor``.
+
+    The partial of a two-factor product by its variable (``R*f2``, ``e4/R``)
+    is the other factor, as it is: no constructor call per entry of a large
+    Jacobian.
+    """
+    if factor is sympy.S.One and len(args) == 2:
+        return args[1 - i]
+    return sympy.Mul(*(args[:i] + (factor,) + args[i + 1 :]))
+
+
 def gradient(expr, variables) -> dict:
     """Return ``{v: d(expr)/dv}`` for every ``v`` of ``variables`` that ``expr`` holds.
 
@@ -145,17 +162,15 @@ def gradient(expr, variables) -> dict:
             for a in e.args:
                 for v, da in g(a).items():
                     collected.setdefault(v, []).append(da)
-            out = {v: sympy.Add(*terms) for v, terms in collected.items()}
+            out = {v: _sum(terms) for v, terms in collected.items()}
         elif e.is_Mul:
             args = e.args
             collected = {}
             for i, a in enumerate(args):
                 for v, da in g(a).items():
                     if da != 0:
-                        collected.setdefault(v, []).append(
-                            sympy.Mul(*(args[:i] + (da,) + args[i + 1 :]))
-                        )
-            out = {v: sympy.Add(*terms) for v, terms in collected.items()}
+                        collected.setdefault(v, []).append(_with_factor(args, i, da))
+            out = {v: _sum(terms) for v, terms in collected.items()}
         elif e.is_Pow:
             base, exp = e.args
             gb, ge = g(base), g(exp)

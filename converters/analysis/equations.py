@@ -323,12 +323,8 @@ class _Deriver:
             sym = AlgSymbol(label, real=True)
             self.torn[var] = sym
             cycle = self.stack[self.on_stack[var] :]
-            elements = []
-            for v in cycle:
-                el = self._definer(v)
-                if el is not None and el not in elements:
-                    elements.append(el)
-            self.loop_elements[var] = tuple(elements)
+            definers = (self._definer(v) for v in cycle)
+            self.loop_elements[var] = tuple(dict.fromkeys(e for e in definers if e is not None))
         return sym
 
     def _definer(self, var) -> str | None:
@@ -756,18 +752,16 @@ def _solve_local(d: _Deriver, deriv: Derivation) -> None:
         if len(members) == 1 and not graph.has_edge(members[0], members[0]):
             solution[members[0]] = known(defs[members[0]])
             continue
-        eqs = [m - known(defs[m]) for m in members]
-        elements = []
-        for m in members:
-            el = d._definer(owner[m])
-            if el is not None and el not in elements:
-                elements.append(el)
-        deriv.loops.append(tuple(elements))
+        eqs = [_residual(m, known(defs[m])) for m in members]
+        # A dict as an ordered set: a ladder's one loop holds every element.
+        definers = (d._definer(owner[m]) for m in members)
+        elements = tuple(dict.fromkeys(el for el in definers if el is not None))
+        deriv.loops.append(elements)
         sol = _linear_solve(eqs, members) if len(members) <= BLOCK_LIMIT else None
         if sol is not None:
             solution.update(sol)
         else:
-            implicit.extend((m, eq, tuple(elements)) for m, eq in zip(members, eqs))
+            implicit.extend((m, eq, elements) for m, eq in zip(members, eqs))
     d.tear_eqs = [(sym, known(e), els) for sym, e, els in d.tear_eqs]
     _apply(deriv, solution, d)
     if implicit:
@@ -776,6 +770,17 @@ def _solve_local(d: _Deriver, deriv: Derivation) -> None:
             f"equations (a sparse numeric solve in the targets)"
         )
         deriv.algebraics.extend((m, eq, "loop", els) for m, eq, els in implicit)
+
+
+def _residual(unknown: sympy.Expr, value: sympy.Expr) -> sympy.Expr:
+    """Return ``unknown - value``, built as sympy builds it but without ``Add.flatten``.
+
+    A large loop has one residual per bond variable, and sympy's subtraction
+    of a junction's short sum costs a tenth of a millisecond.
+    """
+    if value.is_Add:
+        return add(unknown, *[neg(t) for t in value.args])
+    return add(unknown, neg(value))
 
 
 def _linear_solve(eqs, unknowns):

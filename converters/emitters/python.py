@@ -28,7 +28,7 @@ from converters.plan import algebraic as newton
 from converters.plan.job import EmitJob
 from converters.printing.naming import NameMap, comment_text
 from converters.printing.python import NAMING, BgNumpyPrinter, BgPythonPrinter
-from converters.printing.statements import lower
+from converters.printing.statements import deep_subtrees
 
 #: Module-level names of the emitted file that do not start with an underscore;
 #: mapped identifiers must avoid them (underscored names cannot be mapped ones).
@@ -88,7 +88,7 @@ else:
 
 
 class _Memo(_MemoBase):
-    """Each distinct subexpression printed once per printer, sums term by term from that.
+    """Each distinct subexpression, symbol and number printed once per printer, sums term by term.
 
     A model's bond values share their terms (along a chain of junctions each
     sum holds the rest of the chain): printed afresh, every occurrence costs
@@ -99,8 +99,18 @@ class _Memo(_MemoBase):
     """
 
     def _print(self, expr, **kwargs):
-        if kwargs or not getattr(expr, "args", None):
+        if kwargs:
             return super()._print(expr, **kwargs)
+        if not getattr(expr, "args", None):
+            if not (getattr(expr, "is_Symbol", False) or getattr(expr, "is_Number", False)):
+                return super()._print(expr)
+            # A symbol or a number, by its class too: Float(1.0) == Integer(1) in sympy.
+            atoms = self.__dict__.setdefault("_atoms", {})
+            key = (type(expr), expr)
+            text = atoms.get(key)
+            if text is None:
+                text = atoms[key] = super()._print(expr)
+            return text
         if self.shared:
             name = self.shared.get(expr)
             if name is not None:
@@ -268,12 +278,12 @@ class _Context:
 
         ``names`` maps further symbols to their text (the bond values' slots)."""
         exprs = [e for _, e in assignments]
-        low = lower(exprs, set(), constants=False, shared=False, branches=False)
+        temps = deep_subtrees(exprs)
         ids = {**self.ids, **names} if names else self.ids
         pr = (_NumpyPrinter if numeric else _PythonPrinter)(ids, self.tables)
         ind = _IND * depth
         lines = []
-        for k, node in enumerate(low.temps):
+        for k, node in enumerate(temps):
             lines.append(f"{ind}_s{k + 1} = {pr.print_expr(node)}")
             pr.shared[node] = f"_s{k + 1}"
         lines += [f"{ind}{target} = {pr.print_expr(e)}" for target, e in assignments]

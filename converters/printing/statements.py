@@ -180,6 +180,42 @@ def lower(
     return out
 
 
+def deep_subtrees(exprs: Iterable[sympy.Basic], max_height: int = 40) -> list[sympy.Basic]:
+    """Return the subtrees of ``exprs`` that reach ``max_height`` levels, each after those below.
+
+    The temporaries :func:`lower` gives with no constants, sharing or
+    branches (what a target that prints whole expressions needs so that none
+    nests deeper than its parser accepts), from one post-order walk that
+    keeps only each node's height: a model's thousands of shallow equations
+    cost a dictionary entry per distinct node, not the bookkeeping of
+    :func:`lower`.
+    """
+    height: dict = {}
+    out: list = []
+    for root in map(sympy.sympify, exprs):
+        if root in height:
+            continue
+        stack = [(root, False)]
+        while stack:
+            node, done = stack.pop()
+            if node in height:
+                continue
+            args = node.args
+            if not args:
+                height[node] = 0
+                continue
+            if not done:
+                stack.append((node, True))
+                stack.extend((a, False) for a in reversed(args) if a not in height)
+                continue
+            h = 1 + max(height[a] for a in args)
+            if h >= max_height and not isinstance(node, ExprCondPair):
+                out.append(node)
+                h = 1
+            height[node] = h
+    return out
+
+
 def shared_values(exprs: list[sympy.Basic], max_height: int) -> set[sympy.Basic]:
     """Return the value subtrees of ``exprs`` that are printed once, as a variable of their own.
 
