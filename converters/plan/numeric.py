@@ -20,6 +20,7 @@ from sympy.functions.elementary.piecewise import ExprCondPair
 from sympy.logic.boolalg import Boolean, BooleanFunction
 
 from converters.analysis.api import parameter_substitution
+from converters.analysis.canonical import add, mul
 from converters.analysis.derivative import derivative, gradient
 from converters.analysis.lookup import Interp, InterpSlope
 from converters.analysis.model import SPARSE_STATES, TIME, EquationModel
@@ -96,6 +97,10 @@ def prepare(exprs, symbols):
                 new = sympy.Basic.__new__(type(node), *args)
             elif isinstance(node, _UNEVALUATED):
                 new = node.func(*args, evaluate=False)
+            elif node.func is sympy.Add:  # sympy's own sum, without flatten where it needs none
+                new = add(*args)
+            elif node.func is sympy.Mul:
+                new = mul(*args)
             else:
                 new = node.func(*args)
             h = 1 + max(height.get(a, 0) for a in args)
