@@ -392,6 +392,18 @@ def _gain_unit(lin, g) -> str:
     return ""
 
 
+#: An implicit equation names up to this many of the elements it comes from.  Every equation
+#: of a large loop comes from the whole loop, listed once under "algebraic loop through": a
+#: 2,000-R ladder's 8,000 equations naming its 4,000 elements each made 200 MB of text.
+ELEMENTS_SHOWN = 8
+
+
+def _elements_text(elements: Sequence[str]) -> str:
+    if len(elements) <= ELEMENTS_SHOWN:
+        return ", ".join(elements)
+    return f"{', '.join(elements[:ELEMENTS_SHOWN])} and {len(elements) - ELEMENTS_SHOWN} more"
+
+
 def analysis_text(checked: CheckedModel, at=None) -> str:
     """Return a human summary: causality, states, equations, loops, linear model, warnings."""
     model = checked.model
@@ -423,7 +435,7 @@ def analysis_text(checked: CheckedModel, at=None) -> str:
     if model.algebraics:
         lines.append("implicit algebraic equations (semi-explicit DAE):")
         for a in model.algebraics:
-            lines.append(f"  0 = {texts(a.residual)}    [{a.origin}: {', '.join(a.elements)}]")
+            lines.append(f"  0 = {texts(a.residual)}    [{a.origin}: {_elements_text(a.elements)}]")
     lines.append("")
     lines.append("derivative causality: " + (", ".join(model.derivative_causality) or "none"))
     if model.algebraic_loops:

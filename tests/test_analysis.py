@@ -382,3 +382,43 @@ def test_one_constraint_over_many_branches_is_linear_in_their_number():
         assert len(model.states) == n * n - 1 and max(rate_ops) <= 8
         sizes[n] = residual_ops
     assert sizes[12] <= 4.5 * sizes[6]  # 4 times the branches
+
+
+def _shape(name: str, n: int) -> bytes:
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from shapes import SHAPES
+
+    return SHAPES[name][0](n).encode()
+
+
+def test_a_ladders_one_loop_is_listed_once_in_the_report():
+    """Issue 23: every implicit equation of a 2,000-R ladder named the loop's 4,000
+    elements (200 MB of analyze text); each now names a few, the loop is listed once."""
+    from converters.pipeline import check
+    from converters.report import ELEMENTS_SHOWN, analysis_text
+
+    checked = check(read_xml(_shape("ladder", 20), "ladder20.xml"))
+    (loop,) = checked.model.algebraic_loops
+    assert len(loop) == 40 and all(a.elements == loop for a in checked.model.algebraics)
+    lines = analysis_text(checked).splitlines()
+    equations = [line for line in lines if line.startswith("  0 = ")]
+    assert len(equations) == len(checked.model.algebraics) == 78
+    shown = ", ".join(loop[:ELEMENTS_SHOWN])
+    assert all(
+        line.endswith(f"[loop: {shown} and {40 - ELEMENTS_SHOWN} more]") for line in equations
+    )
+    assert lines.count("algebraic loop through: " + ", ".join(loop)) == 1
+
+
+def test_instances_in_derivative_causality_keep_their_own_states():
+    """Issue 23: each dependent inertia's state was found by a search of all of them
+    (quadratic); every instance's momentum is still its own, in order."""
+    analysis = analyze_full(read_xml(_shape("instances", 6), "instances6.xml"))
+    assert not analysis.model.states
+    dependent = analysis.derivation.dependent_states
+    assert [(str(s), str(q)) for s, q in dependent.items()] == [
+        (f"c{k}.p1", f"SF*c{k}.m") for k in range(1, 7)
+    ]

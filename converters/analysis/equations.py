@@ -788,13 +788,43 @@ def _linear_solve(eqs, unknowns):
     return solve_linear(eqs, unknowns)
 
 
+#: A solved rate or output is put over a common denominator (``cancel``) below this many
+#: operations (``sympy.count_ops``).
+_TIDY_OPS = 150
+
+
+def _ops_at_least(expr: sympy.Expr, limit: int) -> bool:
+    """``sympy.count_ops(expr) >= limit``, without counting when the sums alone reach it.
+
+    ``count_ops`` visits every sum inside sums, products and powers and counts
+    ``k - 1`` operations for a sum of ``k`` terms; the distinct sums' terms are
+    a lower bound found in one walk that stops at the limit.  Counting the
+    6,400-term rate of a flow source's instances fully took two CPU-seconds.
+    """
+    bound = 0
+    seen: set = set()
+    pending = [expr]
+    while pending:
+        node = pending.pop()
+        if node in seen:
+            continue
+        seen.add(node)
+        if node.is_Add:
+            bound += len(node.args) - 1
+            if bound >= limit:
+                return True
+        if node.is_Add or node.is_Mul or node.is_Pow:
+            pending.extend(node.args)
+    return sympy.count_ops(expr) >= limit
+
+
 def _apply(deriv: Derivation, subs: dict, d: _Deriver) -> None:
     touched = set(subs)
 
     def tidy(old, new):
         if (
             old.free_symbols & touched
-            and sympy.count_ops(new) < 150
+            and not _ops_at_least(new, _TIDY_OPS)
             and not new.has(sympy.Piecewise)
         ):
             return sympy.cancel(new)
@@ -881,8 +911,12 @@ def _eliminate_derivative(d: _Deriver, deriv: Derivation) -> None:
             else:
                 terms.append(slope * _input_rate_symbol(deriv, x))
         z_value[z] = sympy.Add(*terms)
+    # Each element's first symbol, from one pass (a search per element was quadratic).
+    symbol_of: dict[str, sympy.Symbol] = {}
+    for sym, owner in d.dependent_symbols.items():
+        symbol_of.setdefault(owner, sym)
     for el_id, q_dep in d.dependent.items():
-        deriv.dependent_states[_dependent_symbol(d, el_id)] = q_dep
+        deriv.dependent_states[symbol_of[el_id]] = q_dep
     unknowns = list(followed.values())
     if len(unknowns) <= _FEW_FOLLOWED:
         eqs = [r - replace(rate_of[x], z_value) for x, r in followed.items()]
@@ -1004,13 +1038,6 @@ def _name_shared_sums(d: _Deriver, deriv: Derivation, state_syms) -> None:
     deriv.rates = [rename(r) for r in deriv.rates]
     for node, w in named.items():
         deriv.algebraics.append((w, w - node, "derivative", ()))
-
-
-def _dependent_symbol(d: _Deriver, el_id: str) -> sympy.Symbol:
-    for sym, owner in d.dependent_symbols.items():
-        if owner == el_id:
-            return sym
-    raise KeyError(el_id)
 
 
 def _input_rate_symbol(deriv: Derivation, u: sympy.Symbol) -> sympy.Symbol:

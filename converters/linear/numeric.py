@@ -903,6 +903,16 @@ def jacobians(
     at.update(zip(zs, map(sympy.Float, point.algebraics), strict=True))
     at[TIME] = sympy.Float(point.time)
 
+    # Each distinct partial is evaluated once: a large loop's thousands of entries are a few
+    # coefficients (1, -1, R, 1/R), and sympy's evalf costs a hundred microseconds each.
+    value_of: dict = {}
+
+    def value(partial: sympy.Expr) -> float:
+        found = value_of.get(partial)
+        if found is None:
+            found = value_of[partial] = complex(partial.xreplace(at).evalf()).real
+        return found
+
     def jac(exprs: list[sympy.Expr], wrt: list[sympy.Symbol]) -> sp.csr_matrix:
         rows, cols, vals = [], [], []
         col = {v: j for j, v in enumerate(wrt)}
@@ -910,7 +920,7 @@ def jacobians(
             for v, partial in gradient(e, col).items():
                 rows.append(i)
                 cols.append(col[v])
-                vals.append(complex(partial.xreplace(at).evalf()).real)
+                vals.append(value(partial))
         return sp.csr_matrix((vals, (rows, cols)), shape=(len(exprs), len(wrt)))
 
     f = list(model.derivatives)
