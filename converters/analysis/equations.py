@@ -323,12 +323,8 @@ class _Deriver:
             sym = AlgSymbol(label, real=True)
             self.torn[var] = sym
             cycle = self.stack[self.on_stack[var] :]
-            elements = []
-            for v in cycle:
-                el = self._definer(v)
-                if el is not None and el not in elements:
-                    elements.append(el)
-            self.loop_elements[var] = tuple(elements)
+            definers = (self._definer(v) for v in cycle)
+            self.loop_elements[var] = tuple(dict.fromkeys(e for e in definers if e is not None))
         return sym
 
     def _definer(self, var) -> str | None:
@@ -756,18 +752,16 @@ def _solve_local(d: _Deriver, deriv: Derivation) -> None:
         if len(members) == 1 and not graph.has_edge(members[0], members[0]):
             solution[members[0]] = known(defs[members[0]])
             continue
-        eqs = [m - known(defs[m]) for m in members]
-        elements = []
-        for m in members:
-            el = d._definer(owner[m])
-            if el is not None and el not in elements:
-                elements.append(el)
-        deriv.loops.append(tuple(elements))
+        eqs = [_residual(m, known(defs[m])) for m in members]
+        # A dict as an ordered set: a ladder's one loop holds every element.
+        definers = (d._definer(owner[m]) for m in members)
+        elements = tuple(dict.fromkeys(el for el in definers if el is not None))
+        deriv.loops.append(elements)
         sol = _linear_solve(eqs, members) if len(members) <= BLOCK_LIMIT else None
         if sol is not None:
             solution.update(sol)
         else:
-            implicit.extend((m, eq, tuple(elements)) for m, eq in zip(members, eqs))
+            implicit.extend((m, eq, elements) for m, eq in zip(members, eqs))
     d.tear_eqs = [(sym, known(e), els) for sym, e, els in d.tear_eqs]
     _apply(deriv, solution, d)
     if implicit:
@@ -778,9 +772,50 @@ def _solve_local(d: _Deriver, deriv: Derivation) -> None:
         deriv.algebraics.extend((m, eq, "loop", els) for m, eq, els in implicit)
 
 
+def _residual(unknown: sympy.Expr, value: sympy.Expr) -> sympy.Expr:
+    """Return ``unknown - value``, built as sympy builds it but without ``Add.flatten``.
+
+    A large loop has one residual per bond variable, and sympy's subtraction
+    of a junction's short sum costs a tenth of a millisecond.
+    """
+    if value.is_Add:
+        return add(unknown, *[neg(t) for t in value.args])
+    return add(unknown, neg(value))
+
+
 def _linear_solve(eqs, unknowns):
     """Solve linear ``eqs`` (= 0) for ``unknowns``, or return None when not linear."""
     return solve_linear(eqs, unknowns)
+
+
+#: A solved rate or output is put over a common denominator (``cancel``) below this many
+#: operations (``sympy.count_ops``).
+_TIDY_OPS = 150
+
+
+def _ops_at_least(expr: sympy.Expr, limit: int) -> bool:
+    """``sympy.count_ops(expr) >= limit``, without counting when the sums alone reach it.
+
+    ``count_ops`` visits every sum inside sums, products and powers and counts
+    ``k - 1`` operations for a sum of ``k`` terms; the distinct sums' terms are
+    a lower bound found in one walk that stops at the limit.  Counting the
+    6,400-term rate of a flow source's instances fully took two CPU-seconds.
+    """
+    bound = 0
+    seen: set = set()
+    pending = [expr]
+    while pending:
+        node = pending.pop()
+        if node in seen:
+            continue
+        seen.add(node)
+        if node.is_Add:
+            bound += len(node.args) - 1
+            if bound >= limit:
+                return True
+        if node.is_Add or node.is_Mul or node.is_Pow:
+            pending.extend(node.args)
+    return sympy.count_ops(expr) >= limit
 
 
 def _apply(deriv: Derivation, subs: dict, d: _Deriver) -> None:
@@ -789,7 +824,7 @@ def _apply(deriv: Derivation, subs: dict, d: _Deriver) -> None:
     def tidy(old, new):
         if (
             old.free_symbols & touched
-            and sympy.count_ops(new) < 150
+            and not _ops_at_least(new, _TIDY_OPS)
             and not new.has(sympy.Piecewise)
         ):
             return sympy.cancel(new)
@@ -876,8 +911,12 @@ def _eliminate_derivative(d: _Deriver, deriv: Derivation) -> None:
             else:
                 terms.append(slope * _input_rate_symbol(deriv, x))
         z_value[z] = sympy.Add(*terms)
+    # Each element's first symbol, from one pass (a search per element was quadratic).
+    symbol_of: dict[str, sympy.Symbol] = {}
+    for sym, owner in d.dependent_symbols.items():
+        symbol_of.setdefault(owner, sym)
     for el_id, q_dep in d.dependent.items():
-        deriv.dependent_states[_dependent_symbol(d, el_id)] = q_dep
+        deriv.dependent_states[symbol_of[el_id]] = q_dep
     unknowns = list(followed.values())
     if len(unknowns) <= _FEW_FOLLOWED:
         eqs = [r - replace(rate_of[x], z_value) for x, r in followed.items()]
@@ -999,13 +1038,6 @@ def _name_shared_sums(d: _Deriver, deriv: Derivation, state_syms) -> None:
     deriv.rates = [rename(r) for r in deriv.rates]
     for node, w in named.items():
         deriv.algebraics.append((w, w - node, "derivative", ()))
-
-
-def _dependent_symbol(d: _Deriver, el_id: str) -> sympy.Symbol:
-    for sym, owner in d.dependent_symbols.items():
-        if owner == el_id:
-            return sym
-    raise KeyError(el_id)
 
 
 def _input_rate_symbol(deriv: Derivation, u: sympy.Symbol) -> sympy.Symbol:
