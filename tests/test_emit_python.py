@@ -460,6 +460,30 @@ def test_large_linear_is_sparse(tmp_path):
     assert np.all(np.isfinite(y_)) and y_[-1, 1] > 0
 
 
+def test_a_large_algebraic_loop_is_solved_sparse(tmp_path):
+    """A ladder of 150 R is one loop of 598 unknowns: its dg/dz is sparse and the emitted
+    model runs and matches the verifier's reference (dense, the 2,000-R one ran for minutes)."""
+    import scipy.sparse
+
+    from converters.pipeline import load_checked
+    from converters.verify.verifier import verify
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from shapes import ladder
+    finally:
+        sys.path.pop(0)
+    path = tmp_path / "ladder150.xml"
+    path.write_text(ladder(150), encoding="utf-8")
+    checked = load_checked(str(path))
+    mod = load_module(checked.model, tmp_path / "module")
+    x, z0 = mod.initial(), mod._guess(0.0, mod.initial(), mod._DEFAULT, mod.inputs(0.0))
+    g, gz = mod._residual(0.0, x, z0, mod._DEFAULT, mod.inputs(0.0))
+    assert scipy.sparse.issparse(gz) and gz.shape == (598, 598) and gz.nnz < 4 * 598
+    report = verify(checked, ["python"], workdir=tmp_path / "verify")
+    assert report.targets[0].status == "pass", report.targets[0].error
+
+
 def test_nonlinear_not_linear():
     assert not build_plan(pendulum()).linear
     assert not build_plan(dc_motor()).linear

@@ -488,7 +488,9 @@ def _algebraics(c: _Context) -> None:
     body += [f"{_IND}{c.ids[v]} = _f64(z[{k}])" for k, v in enumerate(alg.unknowns)]
     body += [f"{_IND}with np.errstate(all='ignore'):"]
     inner = c.vector("_g", str(nz), alg.residuals, numeric=True)
-    inner += c.matrix(alg.gz, (nz, nz), "_gz", False, numeric=True)
+    # Sparse when large, as the states' Jacobian is: a loop of 8,000 unknowns (a ladder of
+    # 2,000 R) gave a dense 512 MB matrix and a dense solve at every Newton step.
+    inner += c.matrix(alg.gz, (nz, nz), "_gz", nz > SPARSE_STATES, numeric=True)
     body += [_IND + line for line in inner] + [f"{_IND}return _g, _gz"]
     c.function(
         "_residual(t, x, z, p, u)",
