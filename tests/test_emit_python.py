@@ -611,6 +611,42 @@ def test_a_run_of_the_fork_server_ends_with_its_caller(tmp_path) -> None:
     server.process.wait(10)
 
 
+def test_a_run_of_the_fork_server_ends_with_the_server_however_it_ends(tmp_path) -> None:
+    """A run outlived its job in the service's CI: the server can end without killing it (killed
+    outright, or on an error as its caller went); the run has the parent-death signal."""
+    import signal
+    import threading
+    import time
+
+    from converters.verify.python_server import PythonServer
+
+    (tmp_path / "long.py").write_text(
+        "import os, pathlib, time\n"
+        "pathlib.Path('pid').write_text(str(os.getpid()))\n"
+        "time.sleep(120)\n"
+    )
+    server = PythonServer(dict(os.environ))
+
+    def run() -> None:
+        try:
+            server.run("long.py", [], tmp_path, dict(os.environ), 300)
+        except (OSError, EOFError):  # the server's end, gone under it
+            pass
+
+    threading.Thread(target=run, daemon=True).start()
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "pid").exists() or not (tmp_path / "pid").read_text():
+        assert time.monotonic() < deadline, "the script did not start"
+        time.sleep(0.05)
+    pid = int((tmp_path / "pid").read_text())
+    os.kill(server.process.pid, signal.SIGKILL)
+    server.process.wait(10)
+    deadline = time.monotonic() + 10
+    while os.path.exists(f"/proc/{pid}") and "zombie" not in _state(pid):
+        assert time.monotonic() < deadline, "the run outlived its server"
+        time.sleep(0.05)
+
+
 def _state(pid: int) -> str:
     try:
         return Path(f"/proc/{pid}/status").read_text().split("State:")[1].split("\n")[0].lower()

@@ -25,7 +25,7 @@ import struct
 import subprocess
 import sys
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
@@ -86,8 +86,11 @@ def exit_if_abandoned(sock: socket.socket) -> Iterator[None]:
 def serve(sock: socket.socket) -> tuple[dict[str, Any], list[int]]:
     """Fork one child per request until the socket closes; return (request, fds) in a child.
 
-    The server process itself exits when the caller closes its end.
+    The server process itself exits when the caller closes its end, and each
+    child ends with the server, whatever ends it (:func:`_die_with_parent`).
     """
+    server = os.getpid()
+    die_with_parent = _parent_death_signal()
     while True:
         try:
             data, fds, _, _ = socket.recv_fds(sock, 1 << 20, 3)
@@ -98,13 +101,57 @@ def serve(sock: socket.socket) -> tuple[dict[str, Any], list[int]]:
         pid = os.fork()
         if pid == 0:
             sock.close()
+            die_with_parent(server)
             return json.loads(data), fds
         for fd in fds:
             os.close(fd)
-        send(sock, {"pid": pid})
-        status = _wait_unless_abandoned(pid, sock)
+        try:
+            send(sock, {"pid": pid})
+            status = _wait_unless_abandoned(pid, sock)
+        except OSError:  # the caller went between its request and the answer
+            _kill(pid)
+            sys.exit(0)
         code = -os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status)
-        send(sock, {"returncode": code})
+        try:
+            send(sock, {"returncode": code})
+        except OSError:
+            sys.exit(0)
+
+
+def _kill(pid: int) -> None:
+    try:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+    except (ProcessLookupError, ChildProcessError):
+        pass
+
+
+def _parent_death_signal() -> Callable[[int], None]:
+    """Return what a forked child calls so that it gets SIGKILL when the server ends.
+
+    The server exits when its caller goes, and kills the run it waits for;
+    but a server killed outright (or ending on an error) could not, and its
+    run went on alone in a deleted scratch directory.  Linux's parent-death
+    signal covers every way the server ends.  ``ctypes`` is loaded here, in the
+    server, so that a child only makes the call; where prctl is missing (not
+    Linux) nothing is done.
+    """
+    if not sys.platform.startswith("linux"):
+        return lambda parent: None
+    try:
+        import ctypes
+
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return lambda parent: None
+    set_parent_death_signal = 1  # PR_SET_PDEATHSIG, <linux/prctl.h>
+
+    def die_with(parent: int) -> None:
+        prctl(set_parent_death_signal, signal.SIGKILL, 0, 0, 0)
+        if os.getppid() != parent:  # the server ended before the signal was set
+            os._exit(1)
+
+    return die_with
 
 
 def _wait_unless_abandoned(pid: int, sock: socket.socket) -> int:
@@ -128,8 +175,7 @@ def _wait_unless_abandoned(pid: int, sock: socket.socket) -> int:
             watched = [sock.fileno()] if pidfd is None else [sock.fileno(), pidfd]
             readable, _, _ = select.select(watched, [], [], 0.05 if pidfd is None else None)
             if sock.fileno() in readable and not sock.recv(1, socket.MSG_PEEK):
-                os.kill(pid, signal.SIGKILL)
-                os.waitpid(pid, 0)
+                _kill(pid)
                 sys.exit(0)
     finally:
         if pidfd is not None:
