@@ -801,8 +801,12 @@ class MFiles:
         body = self.defaults(p=4, u=5)
         body += [f"{self.ids[v]} = z({k + 1});" for k, v in enumerate(s.z)]
         assign = [(f"g({k + 1})", r) for k, r in enumerate(s.algebraic.residuals)]
-        head, gz = self.dense("Gz", s.gz, (nz, nz))
-        body += [f"g = zeros({nz}, 1);"] + head + self.body(assign + gz, z=False)
+        # Sparse when large, as the rates' Jacobian: a loop of 8,000 unknowns (a ladder of
+        # 2,000 R) is a 512 MB dense matrix, factored at every Newton step.
+        lines, gz = (self.sparse if nz > SPARSE_STATES else self.dense)("Gz", s.gz, (nz, nz))
+        cut = lines.index("%%TAIL%%") if "%%TAIL%%" in lines else len(lines)
+        body += [f"g = zeros({nz}, 1);"] + lines[:cut] + self.body(assign + gz, z=False)
+        body += lines[cut + 1 :]
         body += [
             f"Gz = bg_fix_columns(Gz, @(zz) {self.fn['residual']}(t, x, zz, p, u), z, "
             f"ones({nz}, 1));"
