@@ -21,9 +21,6 @@ from shapes import ladder  # noqa: E402
 
 sys.path.remove(str(ROOT / "benchmarks"))
 
-# Scheduled early (tests/conftest.py): it waits for a killed server's work to be cleaned up.
-pytestmark = pytest.mark.slow(minutes=0.2)
-
 DC_MOTOR = ROOT / "corpus" / "dc_motor" / "dc_motor.xml"
 APP = "http://app.example:3000"
 #: Enough for a worker to convert a small model (the start-up probe passes near 500 MiB),

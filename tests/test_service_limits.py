@@ -23,10 +23,6 @@ from chain import chain_xml  # noqa: E402
 
 sys.path.remove(str(ROOT / "benchmarks"))
 
-# Scheduled early (tests/conftest.py): most of its time is waiting for its limits and TTLs,
-# which the corpus check running beside the tests fills.
-pytestmark = pytest.mark.slow(minutes=0.6)
-
 DC_MOTOR = ROOT / "corpus" / "dc_motor" / "dc_motor.xml"
 V8 = ROOT / "corpus" / "ic_engine_v8" / "ic_engine_v8.xml"
 MAX_BYTES = 4_000_000

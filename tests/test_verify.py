@@ -239,8 +239,6 @@ def test_tools_past_their_limit_are_timed_out_targets_and_the_report_is_written(
     assert not report["ok"]
 
 
-# Early (tests/conftest.py): it waits 15 s for the limit, while the corpus check uses the cores.
-@pytest.mark.slow(minutes=0.3)
 def test_octave_target_past_its_limit_is_stopped_and_the_next_one_runs(tmp_path):
     # Both .m targets share one octave-cli process: the one that hangs is killed at its
     # limit, and the other runs in a fresh process and passes.
