@@ -25,6 +25,16 @@ os.environ.setdefault("BGCONVERT_NO_CACHE", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 
+def benchmark_shape(shape: str, n: int) -> str:
+    """Return the document of ``shape`` at size ``n``, as ``benchmarks/shapes.py`` writes it."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        from shapes import SHAPES
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    return SHAPES[shape][0](n)
+
+
 #: The complete example of docs/format.md, verbatim.
 DC_MOTOR_XML = """<?xml version="1.0" encoding="UTF-8"?>
 <bondgraph xmlns="urn:bgconvert:bondgraph" version="1" name="dc_motor">

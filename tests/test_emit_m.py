@@ -276,18 +276,13 @@ def test_parameter_only_factors_and_shared_subtrees_are_constants():
 def test_a_large_algebraic_loop_is_solved_sparse(tmp_path):
     """A ladder of 60 R is one loop of 238 unknowns: its Gz is built with sparse(), and both
     .m targets run in Octave and match the verifier's reference."""
-    import sys
+    from conftest import benchmark_shape
 
     from converters.pipeline import load_checked
     from converters.verify.verifier import verify
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    try:
-        from shapes import ladder
-    finally:
-        sys.path.pop(0)
     path = tmp_path / "ladder60.xml"
-    path.write_text(ladder(60), encoding="utf-8")
+    path.write_text(benchmark_shape("ladder", 60), encoding="utf-8")
     checked = load_checked(str(path))
     job = checked.emit_job(path.name)
     for emit in (matlab.emit, octave.emit):

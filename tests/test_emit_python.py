@@ -464,17 +464,13 @@ def test_a_large_algebraic_loop_is_solved_sparse(tmp_path):
     """A ladder of 150 R is one loop of 598 unknowns: its dg/dz is sparse and the emitted
     model runs and matches the verifier's reference (dense, the 2,000-R one ran for minutes)."""
     import scipy.sparse
+    from conftest import benchmark_shape
 
     from converters.pipeline import load_checked
     from converters.verify.verifier import verify
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    try:
-        from shapes import ladder
-    finally:
-        sys.path.pop(0)
     path = tmp_path / "ladder150.xml"
-    path.write_text(ladder(150), encoding="utf-8")
+    path.write_text(benchmark_shape("ladder", 150), encoding="utf-8")
     checked = load_checked(str(path))
     mod = load_module(checked.model, tmp_path / "module")
     x, z0 = mod.initial(), mod._guess(0.0, mod.initial(), mod._DEFAULT, mod.inputs(0.0))

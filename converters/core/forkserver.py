@@ -25,9 +25,11 @@ import struct
 import subprocess
 import sys
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
+
+from converters.core.orphans import parent_death_signal
 
 
 def send(sock: socket.socket, message: dict[str, Any]) -> None:
@@ -87,10 +89,12 @@ def serve(sock: socket.socket) -> tuple[dict[str, Any], list[int]]:
     """Fork one child per request until the socket closes; return (request, fds) in a child.
 
     The server process itself exits when the caller closes its end, and each
-    child ends with the server, whatever ends it (:func:`_die_with_parent`).
+    child ends with the server, whatever ends it: a server killed outright, or
+    ending on an error as its caller went, could not kill the run it waited
+    for (:func:`converters.core.orphans.parent_death_signal`).
     """
     server = os.getpid()
-    die_with_parent = _parent_death_signal()
+    die_with_parent = parent_death_signal()
     while True:
         try:
             data, fds, _, _ = socket.recv_fds(sock, 1 << 20, 3)
@@ -124,34 +128,6 @@ def _kill(pid: int) -> None:
         os.waitpid(pid, 0)
     except (ProcessLookupError, ChildProcessError):
         pass
-
-
-def _parent_death_signal() -> Callable[[int], None]:
-    """Return what a forked child calls so that it gets SIGKILL when the server ends.
-
-    The server exits when its caller goes, and kills the run it waits for;
-    but a server killed outright (or ending on an error) could not, and its
-    run went on alone in a deleted scratch directory.  Linux's parent-death
-    signal covers every way the server ends.  ``ctypes`` is loaded here, in the
-    server, so that a child only makes the call; where prctl is missing (not
-    Linux) nothing is done.
-    """
-    if not sys.platform.startswith("linux"):
-        return lambda parent: None
-    try:
-        import ctypes
-
-        prctl = ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):
-        return lambda parent: None
-    set_parent_death_signal = 1  # PR_SET_PDEATHSIG, <linux/prctl.h>
-
-    def die_with(parent: int) -> None:
-        prctl(set_parent_death_signal, signal.SIGKILL, 0, 0, 0)
-        if os.getppid() != parent:  # the server ended before the signal was set
-            os._exit(1)
-
-    return die_with
 
 
 def _wait_unless_abandoned(pid: int, sock: socket.socket) -> int:

@@ -630,9 +630,10 @@ class MFiles:
         ]
         return head + ["%%TAIL%%"] + tail, assign
 
-    def matrices(self, specs, *, z: bool) -> list[str]:
-        """Lines building several matrices (name, entries, shape, sparse) in one lowering."""
-        heads, tails, assignments = [], [], []
+    def matrices(self, specs, *, z: bool, also: list | None = None) -> list[str]:
+        """Lines building several matrices (name, entries, shape, sparse) in one lowering,
+        with the (target, expression) assignments ``also`` before them in it."""
+        heads, tails, assignments = [], [], list(also or [])
         for name, entries, shape, sparse in specs:
             lines, assign = (self.sparse if sparse else self.dense)(name, entries, shape)
             if "%%TAIL%%" in lines:
@@ -803,10 +804,8 @@ class MFiles:
         assign = [(f"g({k + 1})", r) for k, r in enumerate(s.algebraic.residuals)]
         # Sparse when large, as the rates' Jacobian: a loop of 8,000 unknowns (a ladder of
         # 2,000 R) is a 512 MB dense matrix, factored at every Newton step.
-        lines, gz = (self.sparse if nz > SPARSE_STATES else self.dense)("Gz", s.gz, (nz, nz))
-        cut = lines.index("%%TAIL%%") if "%%TAIL%%" in lines else len(lines)
-        body += [f"g = zeros({nz}, 1);"] + lines[:cut] + self.body(assign + gz, z=False)
-        body += lines[cut + 1 :]
+        body += [f"g = zeros({nz}, 1);"]
+        body += self.matrices([("Gz", s.gz, (nz, nz), nz > SPARSE_STATES)], z=False, also=assign)
         body += [
             f"Gz = bg_fix_columns(Gz, @(zz) {self.fn['residual']}(t, x, zz, p, u), z, "
             f"ones({nz}, 1));"
