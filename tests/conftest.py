@@ -25,6 +25,7 @@ os.environ.setdefault("BGCONVERT_NO_CACHE", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 
+
 def benchmark_shape(shape: str, n: int) -> str:
     """Return the document of ``shape`` at size ``n``, as ``benchmarks/shapes.py`` writes it."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
